@@ -1,0 +1,76 @@
+//! The selection maps: one per (orientation, approach), over the object extents
+//! perpendicular to the approach axis.
+//!
+//! This is data, not code: the learner side builds one learner per entry and
+//! feeds it [`SelectionMapDef::attributes_of`] of each object.
+
+use super::object::SuperquadricObject;
+use super::pose::{Approach, Axis, Orientation};
+
+/// One selection map: which grasp it predicts and which object extents decide it.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
+pub struct SelectionMapDef {
+    /// Resting orientation.
+    pub orientation: Orientation,
+    /// Approach axis.
+    pub approach: Approach,
+    /// The extents perpendicular to the approach axis, in increasing axis order
+    /// (z approach: [a_x, a_y]; x: [a_y, a_z]; y: [a_x, a_z]).
+    pub attributes: [Axis; 2],
+}
+
+impl SelectionMapDef {
+    /// The map for `orientation` and `approach`.
+    pub fn new(orientation: Orientation, approach: Approach) -> Self {
+        SelectionMapDef {
+            orientation,
+            approach,
+            attributes: approach.axis().others(),
+        }
+    }
+
+    /// Attribute names, e.g. `["a_x", "a_y"]`.
+    pub fn attribute_names(&self) -> [&'static str; 2] {
+        self.attributes.map(Axis::extent_name)
+    }
+
+    /// The object's attribute values for this map, in meters.
+    pub fn attributes_of(&self, object: &SuperquadricObject) -> [f64; 2] {
+        self.attributes.map(|a| object.extent(a))
+    }
+}
+
+/// All nine selection maps, orientation-major (x_up, y_up, z_up), then approach
+/// (x, y, z).
+pub fn selection_maps() -> Vec<SelectionMapDef> {
+    Orientation::ALL
+        .into_iter()
+        .flat_map(|o| Approach::ALL.map(|a| SelectionMapDef::new(o, a)))
+        .collect()
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn table_has_nine_maps_with_perpendicular_attributes() {
+        let maps = selection_maps();
+        assert_eq!(maps.len(), 9);
+        for m in &maps {
+            assert!(!m.attributes.contains(&m.approach.axis()));
+        }
+        let zz = SelectionMapDef::new(Orientation::ZUp, Approach::Z);
+        assert_eq!(zz.attribute_names(), ["a_x", "a_y"]);
+        assert_eq!(
+            SelectionMapDef::new(Orientation::XUp, Approach::X).attribute_names(),
+            ["a_y", "a_z"]
+        );
+        assert_eq!(
+            SelectionMapDef::new(Orientation::YUp, Approach::Y).attribute_names(),
+            ["a_x", "a_z"]
+        );
+        let o = SuperquadricObject::new(0.01, 0.02, 0.03).unwrap();
+        assert_eq!(zz.attributes_of(&o), [0.01, 0.02]);
+    }
+}
