@@ -1,0 +1,296 @@
+//! Density-adaptive forgetting (§3, eq. 3 and 4) and the exemplar store it filters.
+//!
+//! Every new observation X decays the weights of its m nearest stored
+//! exemplars, m = max(1, ⌊β·N + 0.5⌋), by the forgetting coefficient γ of
+//! eq. 4, and deletes those whose weight falls below θ. Exemplars far from
+//! every new observation keep their weight forever: evidence is forgotten
+//! only where newer evidence arrives.
+
+use super::error::CoreError;
+use super::exemplar::{Exemplar, TrainingSet, check_point};
+use super::neighbours::{Neighbour, NeighbourIndex, Points};
+use super::params::LearnerValidParams;
+
+/// The forgetting coefficient γ(X, X_k) of eq. 4 for a neighbour at squared
+/// distance `d2_k` when the m-th neighbour is at `d2_m`.
+///
+/// γ rises from τ at the new observation to 1 at the rim of the
+/// neighbourhood, so near exemplars decay fastest. When the whole
+/// neighbourhood coincides with X (`d2_m == 0`) the ratio is taken as 0.
+pub fn forgetting_coefficient(d2_k: f64, d2_m: f64, tau: f64) -> f64 {
+    if d2_k > d2_m {
+        return 1.0;
+    }
+    let ratio = if d2_m > 0.0 { d2_k / d2_m } else { 0.0 };
+    tau + (1.0 - tau) * ratio
+}
+
+/// The size m of the neighbourhood a new observation decays, for a store of `n`.
+pub fn neighbourhood_size(n: usize, beta: f64) -> usize {
+    ((beta * n as f64 + 0.5).floor() as usize).clamp(1, n.max(1))
+}
+
+/// What one observation did to the store.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Forgotten {
+    /// Neighbours whose weight was multiplied by γ.
+    pub decayed: usize,
+    /// Exemplars deleted because their weight fell below θ.
+    pub deleted: usize,
+}
+
+/// Stored exemplars with their weights, in slots reused after deletion.
+///
+/// Weights live beside the points rather than in any tree, so decaying an
+/// exemplar never restructures anything.
+#[derive(Debug, Clone)]
+pub struct ExemplarStore {
+    dims: usize,
+    locations: Vec<f64>,
+    weights: Vec<f64>,
+    successes: Vec<bool>,
+    ids: Vec<u64>,
+    alive: Vec<bool>,
+    free: Vec<u32>,
+    next_id: u64,
+    index: NeighbourIndex,
+    neighbours: Vec<Neighbour>,
+}
+
+struct Slots<'a> {
+    dims: usize,
+    locations: &'a [f64],
+    ids: &'a [u64],
+}
+
+impl Points for Slots<'_> {
+    fn dims(&self) -> usize {
+        self.dims
+    }
+    fn point(&self, slot: u32) -> &[f64] {
+        let s = slot as usize * self.dims;
+        &self.locations[s..s + self.dims]
+    }
+    fn id(&self, slot: u32) -> u64 {
+        self.ids[slot as usize]
+    }
+}
+
+impl ExemplarStore {
+    /// An empty store over `dims` attributes.
+    pub fn new(dims: usize) -> Self {
+        Self {
+            dims,
+            locations: Vec::new(),
+            weights: Vec::new(),
+            successes: Vec::new(),
+            ids: Vec::new(),
+            alive: Vec::new(),
+            free: Vec::new(),
+            next_id: 0,
+            index: NeighbourIndex::default(),
+            neighbours: Vec::new(),
+        }
+    }
+
+    /// Number of attributes.
+    pub fn dims(&self) -> usize {
+        self.dims
+    }
+
+    /// Number of stored exemplars N.
+    pub fn len(&self) -> usize {
+        self.index.len()
+    }
+
+    /// Whether the store is empty.
+    pub fn is_empty(&self) -> bool {
+        self.len() == 0
+    }
+
+    /// Id the next inserted exemplar will get (= exemplars ever inserted).
+    pub fn next_id(&self) -> u64 {
+        self.next_id
+    }
+
+    /// Forgets around `location`, then stores it with weight 1 (one step of §3).
+    pub fn observe(
+        &mut self,
+        location: &[f64],
+        success: bool,
+        params: &LearnerValidParams,
+    ) -> Result<(u64, Forgotten), CoreError> {
+        check_point(location, self.dims)?;
+        let forgotten = self.forget(location, params);
+        Ok((self.insert(location, success), forgotten))
+    }
+
+    /// Decays the m nearest exemplars of `x` (eq. 3, 4) and deletes those below θ.
+    fn forget(&mut self, x: &[f64], params: &LearnerValidParams) -> Forgotten {
+        let n = self.len();
+        if n == 0 {
+            return Forgotten {
+                decayed: 0,
+                deleted: 0,
+            };
+        }
+        let m = neighbourhood_size(n, params.beta());
+        let mut neighbours = std::mem::take(&mut self.neighbours);
+        let points = Slots {
+            dims: self.dims,
+            locations: &self.locations,
+            ids: &self.ids,
+        };
+        self.index.nearest(&points, x, m, &mut neighbours);
+        let d2_m = neighbours.last().map_or(0.0, |nb| nb.d2);
+        let mut deleted = 0;
+        for nb in &neighbours {
+            let slot = nb.slot as usize;
+            self.weights[slot] *= forgetting_coefficient(nb.d2, d2_m, params.tau());
+            if self.weights[slot] < params.theta() {
+                self.delete(nb.slot);
+                deleted += 1;
+            }
+        }
+        let decayed = neighbours.len();
+        self.neighbours = neighbours;
+        Forgotten { decayed, deleted }
+    }
+
+    fn delete(&mut self, slot: u32) {
+        self.alive[slot as usize] = false;
+        self.index.remove(slot);
+        self.free.push(slot);
+    }
+
+    /// Stores `location` with weight 1 and returns its id.
+    fn insert(&mut self, location: &[f64], success: bool) -> u64 {
+        let id = self.next_id;
+        self.next_id += 1;
+        let slot = match self.free.pop() {
+            Some(slot) => {
+                let s = slot as usize;
+                self.locations[s * self.dims..(s + 1) * self.dims].copy_from_slice(location);
+                self.weights[s] = 1.0;
+                self.successes[s] = success;
+                self.ids[s] = id;
+                self.alive[s] = true;
+                slot
+            }
+            None => {
+                self.locations.extend_from_slice(location);
+                self.weights.push(1.0);
+                self.successes.push(success);
+                self.ids.push(id);
+                self.alive.push(true);
+                u32::try_from(self.alive.len() - 1).expect("fewer than 2^32 stored exemplars")
+            }
+        };
+        let points = Slots {
+            dims: self.dims,
+            locations: &self.locations,
+            ids: &self.ids,
+        };
+        if self.index.wants_rebuild() {
+            let live = (0..self.alive.len() as u32)
+                .filter(|&s| self.alive[s as usize])
+                .collect();
+            self.index.rebuild(&points, live);
+        } else {
+            self.index.insert(&points, slot);
+        }
+        id
+    }
+
+    /// The m nearest stored exemplars of `query` (nearest first, ties older first).
+    pub fn nearest(&mut self, query: &[f64], m: usize) -> Result<Vec<Exemplar<'_>>, CoreError> {
+        check_point(query, self.dims)?;
+        let mut out = Vec::new();
+        let points = Slots {
+            dims: self.dims,
+            locations: &self.locations,
+            ids: &self.ids,
+        };
+        self.index.nearest(&points, query, m, &mut out);
+        Ok(out.iter().map(|nb| self.exemplar(nb.slot as usize)).collect())
+    }
+
+    fn exemplar(&self, slot: usize) -> Exemplar<'_> {
+        Exemplar {
+            id: self.ids[slot],
+            location: &self.locations[slot * self.dims..(slot + 1) * self.dims],
+            success: self.successes[slot],
+            weight: self.weights[slot],
+        }
+    }
+
+    /// Every stored exemplar, in slot order.
+    pub fn iter(&self) -> impl Iterator<Item = Exemplar<'_>> {
+        (0..self.alive.len())
+            .filter(|&s| self.alive[s])
+            .map(|s| self.exemplar(s))
+    }
+
+    /// Locations and outcomes of the stored exemplars, for building a tree.
+    pub fn training_set(&self) -> TrainingSet {
+        let mut set = TrainingSet::with_capacity(self.dims, self.len());
+        for e in self.iter() {
+            set.push_unchecked(e.location, e.success);
+        }
+        set
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn coefficient_matches_eq4() {
+        assert_eq!(forgetting_coefficient(0.0, 4.0, 0.8), 0.8);
+        assert!((forgetting_coefficient(1.0, 4.0, 0.8) - 0.85).abs() < 1e-15);
+        assert_eq!(forgetting_coefficient(4.0, 4.0, 0.8), 1.0);
+        assert_eq!(forgetting_coefficient(5.0, 4.0, 0.8), 1.0);
+        assert_eq!(forgetting_coefficient(0.0, 0.0, 0.8), 0.8);
+    }
+
+    #[test]
+    fn neighbourhood_size_rounds_half_up() {
+        assert_eq!(neighbourhood_size(0, 0.01), 1);
+        assert_eq!(neighbourhood_size(149, 0.01), 1);
+        assert_eq!(neighbourhood_size(150, 0.01), 2);
+        assert_eq!(neighbourhood_size(1000, 0.01), 10);
+        assert_eq!(neighbourhood_size(10, 1.0), 10);
+    }
+
+    #[test]
+    fn coincident_observations_delete_after_enough_decay() {
+        // τ = 0.8, θ = 0.5: 0.8^3 = 0.512 survives, 0.8^4 = 0.4096 does not.
+        let params = LearnerValidParams::default();
+        let mut store = ExemplarStore::new(1);
+        for _ in 0..4 {
+            store.observe(&[1.0], true, &params).unwrap();
+        }
+        let first: Vec<u64> = store.iter().map(|e| e.id).collect();
+        assert_eq!(first, vec![0, 1, 2, 3]);
+        let (_, f) = store.observe(&[1.0], true, &params).unwrap();
+        assert_eq!(
+            f,
+            Forgotten {
+                decayed: 1,
+                deleted: 1
+            }
+        );
+    }
+
+    #[test]
+    fn rejects_bad_points_without_changing_state() {
+        let params = LearnerValidParams::default();
+        let mut store = ExemplarStore::new(2);
+        store.observe(&[0.0, 0.0], true, &params).unwrap();
+        assert!(store.observe(&[f64::NAN, 0.0], true, &params).is_err());
+        assert!(store.observe(&[0.0], true, &params).is_err());
+        assert_eq!(store.len(), 1);
+        assert_eq!(store.next_id(), 1);
+    }
+}

@@ -1,0 +1,145 @@
+//! One DARLING learner: a forgetting-filtered store plus its last built tree.
+//!
+//! The schedule is the paper's (§4): every observation is forgotten around
+//! and inserted at once; the tree is rebuilt every `rebuild_every`
+//! observations, and predictions use the last tree built. An adapter that
+//! must not block (the ROS node) takes [`Learner::take_training_set`],
+//! builds the tree elsewhere, and hands it back with [`Learner::install_tree`]
+//! while the old tree keeps answering.
+
+use super::darling::{DarlingTree, Prediction};
+use super::error::CoreError;
+use super::exemplar::{Exemplar, TrainingSet, check_point};
+use super::forgetting::{ExemplarStore, Forgotten};
+use super::params::LearnerValidParams;
+
+/// What one observation did.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Observed {
+    /// Id given to the new exemplar.
+    pub id: u64,
+    /// Decays and deletions it caused.
+    pub forgotten: Forgotten,
+    /// Whether `rebuild_every` observations have arrived since the last snapshot.
+    pub rebuild_due: bool,
+}
+
+/// A DARLING learner over a fixed number of attributes.
+#[derive(Debug, Clone)]
+pub struct Learner {
+    params: LearnerValidParams,
+    store: ExemplarStore,
+    tree: Option<DarlingTree>,
+    since_snapshot: usize,
+    observations: u64,
+}
+
+impl Learner {
+    /// A learner over `dims` attributes (at least one).
+    pub fn new(dims: usize, params: LearnerValidParams) -> Result<Self, CoreError> {
+        if dims == 0 {
+            return Err(CoreError::NoAttributes);
+        }
+        Ok(Self {
+            params,
+            store: ExemplarStore::new(dims),
+            tree: None,
+            since_snapshot: 0,
+            observations: 0,
+        })
+    }
+
+    /// Number of attributes.
+    pub fn dims(&self) -> usize {
+        self.store.dims()
+    }
+
+    /// The parameters in force.
+    pub fn params(&self) -> &LearnerValidParams {
+        &self.params
+    }
+
+    /// Replaces the parameters. Forgetting uses them from the next
+    /// observation; the labels change at the next rebuild.
+    pub fn set_params(&mut self, params: LearnerValidParams) {
+        self.params = params;
+    }
+
+    /// Forgets around the observation and stores it; never rebuilds.
+    pub fn observe(&mut self, location: &[f64], success: bool) -> Result<Observed, CoreError> {
+        let (id, forgotten) = self.store.observe(location, success, &self.params)?;
+        self.observations += 1;
+        self.since_snapshot += 1;
+        Ok(Observed {
+            id,
+            forgotten,
+            rebuild_due: self.since_snapshot >= self.params.rebuild_every().get(),
+        })
+    }
+
+    /// [`observe`](Self::observe), then rebuilds in place when one is due.
+    pub fn observe_and_rebuild(&mut self, location: &[f64], success: bool) -> Result<Observed, CoreError> {
+        let observed = self.observe(location, success)?;
+        if observed.rebuild_due {
+            self.rebuild();
+        }
+        Ok(observed)
+    }
+
+    /// Builds a tree over the current store and uses it from now on.
+    pub fn rebuild(&mut self) {
+        let set = self.take_training_set();
+        self.install_tree(DarlingTree::build(&set, &self.params));
+    }
+
+    /// A snapshot of the store for building a tree elsewhere; restarts the
+    /// count towards the next rebuild.
+    pub fn take_training_set(&mut self) -> TrainingSet {
+        self.since_snapshot = 0;
+        self.store.training_set()
+    }
+
+    /// Installs a tree built from an earlier snapshot.
+    pub fn install_tree(&mut self, tree: DarlingTree) {
+        self.tree = Some(tree);
+    }
+
+    /// Predicts with the last built tree; nothing is feasible before the first.
+    pub fn predict(&self, query: &[f64]) -> Result<Prediction<'_>, CoreError> {
+        check_point(query, self.dims())?;
+        Ok(match &self.tree {
+            Some(tree) => tree.predict_checked(query),
+            None => Prediction::NO_TREE,
+        })
+    }
+
+    /// The last built tree, if any.
+    pub fn tree(&self) -> Option<&DarlingTree> {
+        self.tree.as_ref()
+    }
+
+    /// Number of stored exemplars.
+    pub fn len(&self) -> usize {
+        self.store.len()
+    }
+
+    /// Whether the store is empty.
+    pub fn is_empty(&self) -> bool {
+        self.store.is_empty()
+    }
+
+    /// Observations accepted so far.
+    pub fn observations(&self) -> u64 {
+        self.observations
+    }
+
+    /// The stored exemplars, with weights.
+    pub fn exemplars(&self) -> impl Iterator<Item = Exemplar<'_>> {
+        self.store.iter()
+    }
+
+    /// The store itself (neighbour queries, inspection).
+    pub fn store(&self) -> &ExemplarStore {
+        &self.store
+    }
+}

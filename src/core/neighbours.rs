@@ -1,0 +1,285 @@
+//! Exact m-nearest-neighbour search over a changing set of points.
+//!
+//! Forgetting (eq. 3, 4) asks, for every observation, for the m stored
+//! exemplars nearest to it, while exemplars are inserted and deleted all the
+//! time. This is a bucketed k-D tree: inserts descend the split planes and
+//! append to a bucket (splitting a bucket that grows past [`BUCKET_MAX`]),
+//! deletes remove from the bucket, and the whole index is rebuilt balanced
+//! once the changes since the last build exceed the number of points, which
+//! keeps the amortised cost per change logarithmic. Pruning only uses split
+//! planes, so the search stays exact whatever the buckets hold.
+//!
+//! Ties are broken by exemplar id (older first), so the neighbour set — and
+//! hence the whole forgetting process — is deterministic.
+
+use std::cmp::Ordering;
+use std::collections::BinaryHeap;
+
+/// Largest bucket before it is split in two.
+const BUCKET_MAX: usize = 24;
+/// Changes tolerated before a balanced rebuild, at least.
+const MIN_REBUILD_CHANGES: usize = 256;
+const NOT_INDEXED: u32 = u32::MAX;
+
+/// One neighbour of a query: squared distance, exemplar id and store slot.
+#[derive(Debug, Clone, Copy)]
+pub struct Neighbour {
+    /// Squared Euclidean distance to the query.
+    pub d2: f64,
+    /// Exemplar id (tie-breaker).
+    pub id: u64,
+    /// Slot in the store.
+    pub slot: u32,
+}
+
+impl PartialEq for Neighbour {
+    fn eq(&self, other: &Self) -> bool {
+        self.cmp(other) == Ordering::Equal
+    }
+}
+impl Eq for Neighbour {}
+impl PartialOrd for Neighbour {
+    fn partial_cmp(&self, other: &Self) -> Option<Ordering> {
+        Some(self.cmp(other))
+    }
+}
+impl Ord for Neighbour {
+    fn cmp(&self, other: &Self) -> Ordering {
+        self.d2.total_cmp(&other.d2).then(self.id.cmp(&other.id))
+    }
+}
+
+/// Read access to the points being indexed, by slot.
+pub(crate) trait Points {
+    fn dims(&self) -> usize;
+    fn point(&self, slot: u32) -> &[f64];
+    fn id(&self, slot: u32) -> u64;
+}
+
+#[derive(Debug, Clone)]
+enum INode {
+    Split {
+        dim: u32,
+        threshold: f64,
+        left: u32,
+        right: u32,
+    },
+    Bucket(Vec<u32>),
+}
+
+/// The index itself; holds slots only, the points stay in the store.
+#[derive(Debug, Clone, Default)]
+pub(crate) struct NeighbourIndex {
+    nodes: Vec<INode>,
+    bucket_of: Vec<u32>,
+    len: usize,
+    changes: usize,
+    heap: BinaryHeap<Neighbour>,
+}
+
+impl NeighbourIndex {
+    /// Rebuilds a balanced index over `slots`.
+    pub(crate) fn rebuild(&mut self, points: &impl Points, mut slots: Vec<u32>) {
+        self.nodes.clear();
+        self.bucket_of.iter_mut().for_each(|b| *b = NOT_INDEXED);
+        self.len = slots.len();
+        self.changes = 0;
+        self.nodes.push(INode::Bucket(Vec::new()));
+        self.build(points, 0, &mut slots);
+    }
+
+    fn build(&mut self, points: &impl Points, id: usize, slots: &mut [u32]) {
+        let split = if slots.len() > BUCKET_MAX {
+            median_split(points, slots)
+        } else {
+            None
+        };
+        let Some((dim, threshold, n_left)) = split else {
+            for &s in slots.iter() {
+                self.set_bucket(s, id);
+            }
+            self.nodes[id] = INode::Bucket(slots.to_vec());
+            return;
+        };
+        let left = self.nodes.len();
+        self.nodes.push(INode::Bucket(Vec::new()));
+        self.nodes.push(INode::Bucket(Vec::new()));
+        self.nodes[id] = INode::Split {
+            dim: dim as u32,
+            threshold,
+            left: left as u32,
+            right: left as u32 + 1,
+        };
+        let (l, r) = slots.split_at_mut(n_left);
+        self.build(points, left, l);
+        self.build(points, left + 1, r);
+    }
+
+    fn set_bucket(&mut self, slot: u32, bucket: usize) {
+        let s = slot as usize;
+        if self.bucket_of.len() <= s {
+            self.bucket_of.resize(s + 1, NOT_INDEXED);
+        }
+        self.bucket_of[s] = bucket as u32;
+    }
+
+    /// Number of indexed points.
+    pub(crate) fn len(&self) -> usize {
+        self.len
+    }
+
+    /// Whether enough changes accumulated that a balanced rebuild pays off.
+    pub(crate) fn wants_rebuild(&self) -> bool {
+        self.changes > self.len.max(MIN_REBUILD_CHANGES)
+    }
+
+    /// Adds `slot`, whose point is already in `points`.
+    pub(crate) fn insert(&mut self, points: &impl Points, slot: u32) {
+        if self.nodes.is_empty() {
+            self.nodes.push(INode::Bucket(Vec::new()));
+        }
+        let p = points.point(slot);
+        let mut id = 0;
+        while let INode::Split {
+            dim,
+            threshold,
+            left,
+            right,
+        } = self.nodes[id]
+        {
+            id = if p[dim as usize] < threshold { left } else { right } as usize;
+        }
+        self.set_bucket(slot, id);
+        self.len += 1;
+        self.changes += 1;
+        let INode::Bucket(items) = &mut self.nodes[id] else {
+            unreachable!()
+        };
+        items.push(slot);
+        if items.len() > BUCKET_MAX {
+            let mut items = std::mem::take(items);
+            self.build(points, id, &mut items);
+        }
+    }
+
+    /// Removes `slot`; a slot that is not indexed is ignored.
+    pub(crate) fn remove(&mut self, slot: u32) {
+        let Some(&bucket) = self.bucket_of.get(slot as usize) else {
+            return;
+        };
+        if bucket == NOT_INDEXED {
+            return;
+        }
+        let INode::Bucket(items) = &mut self.nodes[bucket as usize] else {
+            unreachable!()
+        };
+        if let Some(pos) = items.iter().position(|&s| s == slot) {
+            items.swap_remove(pos);
+            self.bucket_of[slot as usize] = NOT_INDEXED;
+            self.len -= 1;
+            self.changes += 1;
+        }
+    }
+
+    /// The `m` nearest points to `query`, nearest first, into `out`.
+    pub(crate) fn nearest(
+        &mut self,
+        points: &impl Points,
+        query: &[f64],
+        m: usize,
+        out: &mut Vec<Neighbour>,
+    ) {
+        out.clear();
+        if m == 0 || self.nodes.is_empty() {
+            return;
+        }
+        let mut heap = std::mem::take(&mut self.heap);
+        heap.clear();
+        self.search(points, 0, query, m, &mut heap);
+        out.extend(heap.drain());
+        out.sort_unstable();
+        self.heap = heap;
+    }
+
+    fn search(&self, points: &impl Points, id: usize, q: &[f64], m: usize, heap: &mut BinaryHeap<Neighbour>) {
+        match &self.nodes[id] {
+            INode::Bucket(items) => {
+                for &slot in items {
+                    let candidate = Neighbour {
+                        d2: squared_distance(q, points.point(slot)),
+                        id: points.id(slot),
+                        slot,
+                    };
+                    if heap.len() < m {
+                        heap.push(candidate);
+                    } else if candidate < *heap.peek().expect("m > 0") {
+                        heap.pop();
+                        heap.push(candidate);
+                    }
+                }
+            }
+            &INode::Split {
+                dim,
+                threshold,
+                left,
+                right,
+            } => {
+                let diff = q[dim as usize] - threshold;
+                let (near, far) = if diff < 0.0 { (left, right) } else { (right, left) };
+                self.search(points, near as usize, q, m, heap);
+                let worst = heap.peek().map_or(f64::INFINITY, |n| n.d2);
+                if heap.len() < m || diff * diff <= worst {
+                    self.search(points, far as usize, q, m, heap);
+                }
+            }
+        }
+    }
+}
+
+/// Squared Euclidean distance, summed in dimension order (the brute-force
+/// oracle in the tests sums the same way, so results agree bit for bit).
+pub fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
+    a.iter().zip(b).map(|(x, y)| (x - y) * (x - y)).sum()
+}
+
+/// Median split on the widest dimension, or `None` when all points coincide.
+/// Returns (dim, threshold, number of slots moved left).
+fn median_split(points: &impl Points, slots: &mut [u32]) -> Option<(usize, f64, usize)> {
+    let dims = points.dims();
+    let mut lower = vec![f64::INFINITY; dims];
+    let mut upper = vec![f64::NEG_INFINITY; dims];
+    for &s in slots.iter() {
+        for (d, &v) in points.point(s).iter().enumerate() {
+            lower[d] = lower[d].min(v);
+            upper[d] = upper[d].max(v);
+        }
+    }
+    let dim = (0..dims).max_by(|&a, &b| {
+        (upper[a] - lower[a])
+            .total_cmp(&(upper[b] - lower[b]))
+            .then(b.cmp(&a))
+    })?;
+    if upper[dim] - lower[dim] <= 0.0 {
+        return None;
+    }
+    let coord = |s: u32| points.point(s)[dim];
+    let half = slots.len() / 2;
+    slots.select_nth_unstable_by(half, |&a, &b| coord(a).total_cmp(&coord(b)));
+    let mut threshold = coord(slots[half]);
+    if coord(slots[half]) <= lower[dim] {
+        // The median equals the minimum: split just above it instead.
+        threshold = slots
+            .iter()
+            .map(|&s| coord(s))
+            .filter(|&v| v > lower[dim])
+            .fold(f64::INFINITY, f64::min);
+    }
+    let mut n_left = 0;
+    for i in 0..slots.len() {
+        if coord(slots[i]) < threshold {
+            slots.swap(n_left, i);
+            n_left += 1;
+        }
+    }
+    Some((dim, threshold, n_left))
+}

@@ -1,0 +1,5 @@
+//! Density-adaptive learning and forgetting (DARLING) for grasp feasibility.
+#![warn(missing_docs)]
+
+pub mod core;
+pub mod gripper;
