@@ -4,8 +4,15 @@
 //! This is data, not code: the learner side builds one learner per entry and
 //! feeds it [`SelectionMapDef::attributes_of`] of each object.
 
+use crate::core::SelectionMapSpec;
+
 use super::object::SuperquadricObject;
 use super::pose::{Approach, Axis, Orientation};
+
+/// Names of the object description entries, in the order of
+/// [`SuperquadricObject::description`]: what [`crate::core::SelectionMaps`] is
+/// built over.
+pub const OBJECT_DESCRIPTION: [&str; 3] = ["a_x", "a_y", "a_z"];
 
 /// One selection map: which grasp it predicts and which object extents decide it.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash)]
@@ -34,6 +41,15 @@ impl SelectionMapDef {
         self.attributes.map(Axis::extent_name)
     }
 
+    /// The map in the core's terms.
+    pub fn to_spec(&self) -> SelectionMapSpec {
+        SelectionMapSpec {
+            orientation: self.orientation.name().to_owned(),
+            approach: self.approach.name().to_owned(),
+            attributes: self.attribute_names().map(str::to_owned).to_vec(),
+        }
+    }
+
     /// The object's attribute values for this map, in meters.
     pub fn attributes_of(&self, object: &SuperquadricObject) -> [f64; 2] {
         self.attributes.map(|a| object.extent(a))
@@ -47,6 +63,12 @@ pub fn selection_maps() -> Vec<SelectionMapDef> {
         .into_iter()
         .flat_map(|o| Approach::ALL.map(|a| SelectionMapDef::new(o, a)))
         .collect()
+}
+
+/// All nine selection maps as core specifications, over
+/// [`OBJECT_DESCRIPTION`].
+pub fn selection_map_specs() -> Vec<SelectionMapSpec> {
+    selection_maps().iter().map(SelectionMapDef::to_spec).collect()
 }
 
 #[cfg(test)]
@@ -72,5 +94,19 @@ mod tests {
         );
         let o = SuperquadricObject::new(0.01, 0.02, 0.03).unwrap();
         assert_eq!(zz.attributes_of(&o), [0.01, 0.02]);
+    }
+
+    #[test]
+    fn specs_build_core_maps_that_project_like_the_table() {
+        use crate::core::{LearnerValidParams, SelectionMaps};
+        let specs = selection_map_specs();
+        let maps = SelectionMaps::new(&OBJECT_DESCRIPTION, &specs, &LearnerValidParams::default()).unwrap();
+        let o = SuperquadricObject::new(0.01, 0.02, 0.03).unwrap();
+        let mut out = Vec::new();
+        for def in selection_maps() {
+            let map = maps.get(def.orientation.name(), def.approach.name()).unwrap();
+            map.project(&o.description(), &mut out);
+            assert_eq!(out, def.attributes_of(&o).to_vec(), "{def:?}");
+        }
     }
 }

@@ -3,6 +3,9 @@
 //! every orientation/approach combination, noisy seeded trials, and the table of
 //! selection maps.
 //!
+//! [`JamExperiment`] runs the paper's experiment on top of the model and a
+//! core [`Learner`](crate::core::Learner).
+//!
 //! No I/O, threads or clocks: the `darling simulate` command and the ROS
 //! simulation node both drive this model, so both see the same world.
 //!
@@ -23,6 +26,7 @@
 //! ```
 
 mod error;
+mod experiment;
 mod grasp;
 mod jaw;
 mod maps;
@@ -31,9 +35,10 @@ mod pose;
 mod trial;
 
 pub use error::GripperError;
+pub use experiment::{CurvePoint, ExperimentError, JamExperiment, JamExperimentConfig};
 pub use grasp::{GraspKind, GraspPlan};
 pub use jaw::{FingerState, GripperGeometry, ParallelJawGripper};
-pub use maps::{SelectionMapDef, selection_maps};
+pub use maps::{OBJECT_DESCRIPTION, SelectionMapDef, selection_map_specs, selection_maps};
 pub use object::{ObjectDistribution, SuperquadricObject};
 pub use pose::{Approach, Axis, Orientation};
 pub use trial::{GraspSimulator, Trial};

@@ -68,6 +68,12 @@ impl SuperquadricObject {
         self.extents_m.z
     }
 
+    /// The object description `[a_x, a_y, a_z]`, in meters, in the order of
+    /// [`OBJECT_DESCRIPTION`](super::OBJECT_DESCRIPTION).
+    pub fn description(&self) -> [f64; 3] {
+        [self.a_x(), self.a_y(), self.a_z()]
+    }
+
     /// All three extents in the object frame, in meters.
     pub fn extents_m(&self) -> Vector3<f64> {
         self.extents_m
