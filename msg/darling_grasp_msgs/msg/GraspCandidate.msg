@@ -4,7 +4,7 @@
 # Object orientation, one of "x_up", "y_up", "z_up".
 string orientation
 
-# Approach direction, one of "x_app", "y_app", "z_app".
+# Approach: the object axis the gripper travels along, one of "x", "y", "z".
 string approach
 
 # true when the learned selection map predicts the grasp succeeds, i.e. the

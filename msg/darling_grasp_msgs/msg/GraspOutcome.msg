@@ -15,8 +15,7 @@ uint64 trial_id
 # One of "x_up", "y_up", "z_up".
 string orientation
 
-# Approach direction of the gripper along an object axis.
-# One of "x_app", "y_app", "z_app".
+# Approach: the object axis along which the gripper travels, one of "x", "y", "z".
 string approach
 
 # Object bounding-box extents in meters, in canonical superquadric order

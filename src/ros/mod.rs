@@ -1,0 +1,12 @@
+//! ROS 2 adapters: interface types, command line, QoS and the node logic.
+//!
+//! The core (`crate::core`) knows nothing of ROS; everything here translates
+//! between it and the ROS 2 graph through ros2-client (pure Rust DDS, no ROS
+//! installation needed).
+
+pub mod args;
+pub mod msgs;
+pub mod names;
+pub mod params_file;
+pub mod qos;
+pub mod std_msgs;

@@ -1,0 +1,110 @@
+//! Rust mirrors of the `darling_grasp_msgs` interfaces in `msg/`.
+//!
+//! Field order and types must match the `.msg`/`.srv` files exactly, because
+//! CDR serialization is positional: a reordered field does not fail to
+//! decode, it silently decodes garbage. `tests/ros_msgs_drift.rs` parses the
+//! interface files and compares them with these types field by field.
+
+use ros2_client::{Message, MessageTypeName, ServiceTypeName};
+use serde::{Deserialize, Serialize};
+
+use super::std_msgs::Time;
+
+/// Name of the interface package in `msg/`.
+pub const PACKAGE: &str = "darling_grasp_msgs";
+
+/// `darling_grasp_msgs/msg/GraspOutcome`: the outcome of one grasp trial.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GraspOutcome {
+    /// When the trial ended.
+    pub stamp: Time,
+    /// Which robot or gripper made the trial; non-empty.
+    pub source: String,
+    /// Trial number, unique per source.
+    pub trial_id: u64,
+    /// Object orientation name, e.g. `z_up`.
+    pub orientation: String,
+    /// Approach name, e.g. `z`.
+    pub approach: String,
+    /// Object extents a_x ≤ a_y ≤ a_z in meters; exactly 3 on a valid outcome.
+    pub object_extents: Vec<f64>,
+    /// Whether the grasp held the object.
+    pub success: bool,
+}
+impl Message for GraspOutcome {}
+
+impl GraspOutcome {
+    /// The ROS type name.
+    pub fn type_name() -> MessageTypeName {
+        MessageTypeName::new(PACKAGE, "GraspOutcome")
+    }
+}
+
+/// `darling_grasp_msgs/msg/GraspCandidate`: one ranked answer of the feasibility service.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GraspCandidate {
+    /// Object orientation name.
+    pub orientation: String,
+    /// Approach name.
+    pub approach: String,
+    /// Whether the selection map predicts success.
+    pub feasible: bool,
+    /// Lower bound of the region's success probability; NaN without evidence.
+    pub p_lower: f64,
+    /// Upper bound of the region's success probability; NaN without evidence.
+    pub p_upper: f64,
+    /// Stored exemplars in the region.
+    pub support: u32,
+}
+impl Message for GraspCandidate {}
+
+/// `darling_grasp_msgs/srv/GraspFeasibility` request.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GraspFeasibilityRequest {
+    /// Object extents a_x ≤ a_y ≤ a_z in meters.
+    pub object_extents: Vec<f64>,
+    /// Orientation to evaluate; empty means all.
+    pub orientation: String,
+    /// Approach to evaluate; empty means all.
+    pub approach: String,
+}
+impl Message for GraspFeasibilityRequest {}
+
+/// `darling_grasp_msgs/srv/GraspFeasibility` response.
+#[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
+pub struct GraspFeasibilityResponse {
+    /// One of the `STATUS_*` constants.
+    pub status: u8,
+    /// Human-readable explanation; empty on success.
+    pub message: String,
+    /// Evaluated combinations, best first.
+    pub candidates: Vec<GraspCandidate>,
+}
+impl Message for GraspFeasibilityResponse {}
+
+impl GraspFeasibilityResponse {
+    /// The request was answered.
+    pub const STATUS_OK: u8 = 0;
+    /// `object_extents` is malformed.
+    pub const STATUS_BAD_EXTENTS: u8 = 1;
+    /// `orientation` is not known.
+    pub const STATUS_UNKNOWN_ORIENTATION: u8 = 2;
+    /// `approach` is not known.
+    pub const STATUS_UNKNOWN_APPROACH: u8 = 3;
+    /// The node cannot answer right now.
+    pub const STATUS_UNAVAILABLE: u8 = 4;
+
+    /// An error response with no candidates.
+    pub fn error(status: u8, message: impl Into<String>) -> Self {
+        Self {
+            status,
+            message: message.into(),
+            candidates: Vec::new(),
+        }
+    }
+
+    /// The ROS service type name.
+    pub fn service_type_name() -> ServiceTypeName {
+        ServiceTypeName::new(PACKAGE, "GraspFeasibility")
+    }
+}
