@@ -3,4 +3,6 @@
 
 pub mod core;
 pub mod gripper;
+pub mod io;
+pub mod plot;
 pub mod ros;

@@ -1,0 +1,65 @@
+//! Learning-parameter flags shared by the subcommands.
+//!
+//! Raw flags stay `Option`s here; [`LearningArgs::params`] applies the ones
+//! given over the paper's defaults and runs the core's single validation.
+
+use anyhow::Context;
+use darling_grasp::core::{LearnerParams, LearnerValidParams};
+
+/// Flags for every learning parameter; unset flags keep the paper's defaults.
+#[derive(Debug, Clone, Default, clap::Args)]
+pub struct LearningArgs {
+    /// Significance level α of the interval (eq. 2), in (0, 1). [default: 0.5]
+    #[arg(long, value_name = "A")]
+    pub alpha: Option<f64>,
+    /// Accept a region when its lower bound p− exceeds this, in [0, 1]. [default: 0.6]
+    #[arg(long, value_name = "P")]
+    pub p_min: Option<f64>,
+    /// Reject a region when its upper bound p+ is below this, in [0, p_min]. [default: 0.4]
+    #[arg(long, value_name = "P")]
+    pub p_max: Option<f64>,
+    /// Forgetting rate τ (eq. 4), in (0, 1]. [default: 0.8]
+    #[arg(long, value_name = "T")]
+    pub tau: Option<f64>,
+    /// Neighbourhood fraction β, m = max(1, ⌊β·N + 0.5⌋), in (0, 1]. [default: 0.01]
+    #[arg(long, value_name = "B")]
+    pub beta: Option<f64>,
+    /// Delete an exemplar when its weight falls below θ, in (0, 1]. [default: 0.5]
+    #[arg(long, value_name = "TH")]
+    pub theta: Option<f64>,
+    /// Observations between tree rebuilds, ≥ 1. [default: 100]
+    #[arg(long, value_name = "R")]
+    pub rebuild_every: Option<usize>,
+    /// k-D bin size b: nodes split while they hold ≥ 2·b exemplars, ≥ 1. [default: 10]
+    #[arg(long, value_name = "K")]
+    pub bin_size: Option<usize>,
+    /// Deepest level of the 2^k sub-trees, in [0, 32]. [default: 6]
+    #[arg(long, value_name = "D")]
+    pub max_depth: Option<u32>,
+    /// Dimensions halved by one 2^k split (the widest ones), in [1, 8]. [default: 4]
+    #[arg(long, value_name = "S")]
+    pub max_split_dims: Option<usize>,
+}
+
+impl LearningArgs {
+    /// The checked parameters.
+    pub fn params(&self) -> anyhow::Result<LearnerValidParams> {
+        let mut p = LearnerParams::default();
+        macro_rules! apply {
+            ($($name:ident),*) => { $( if let Some(v) = self.$name { p = p.$name(v); } )* };
+        }
+        apply!(
+            alpha,
+            p_min,
+            p_max,
+            tau,
+            beta,
+            theta,
+            rebuild_every,
+            bin_size,
+            max_depth,
+            max_split_dims
+        );
+        p.check().context("invalid learning parameter")
+    }
+}

@@ -1,0 +1,339 @@
+//! `darling simulate`: the paper's §3.1 experiment, written out as CSVs and
+//! figures.
+//!
+//! The z-up / z-approach selection map is learned from a seeded stream of
+//! grasp trials; after `--jam-at` trials one finger jams, and the learner must
+//! forget what it knew. Outputs, all in `--out`:
+//!
+//! - `learning_curve.csv` (`trial,error,store_size`) and `learning_curve.png`
+//!   (fig. 12);
+//! - `selectivity_trial_<N>.png` for each snapshot trial (figs. 10, 11);
+//! - `stream.csv` (`a_x,a_y,success`, meters) and `queries.csv` (`a_x,a_y`), so
+//!   `darling replay --stream stream.csv --queries queries.csv` re-learns the
+//!   very same trials.
+
+use std::fs::{self, File};
+use std::io::{BufWriter, IsTerminal, Write};
+use std::num::NonZeroUsize;
+use std::path::{Path, PathBuf};
+use std::time::Instant;
+
+use anyhow::{Context, bail};
+use darling_grasp::gripper::{CurvePoint, FingerState, JamExperiment, JamExperimentConfig, Trial};
+use darling_grasp::plot::{
+    Grid, LearningCurvePlot, MapPoint, SelectivityMapPlot, draw_learning_curve, draw_selectivity_map,
+};
+use indicatif::{ProgressBar, ProgressStyle};
+
+use crate::learning_args::LearningArgs;
+
+/// Extent range of the selectivity maps, meters (the paper's maps span 0..80 mm).
+const MAP_RANGE_M: std::ops::Range<f64> = 0.0..0.080;
+/// Cells per side of the predicted map (0.4 mm each).
+const MAP_CELLS: usize = 200;
+/// Cells per side of the grid the true boundary is traced on (0.2 mm each).
+const TRUTH_CELLS: usize = 400;
+/// Trials after the jam at which the default "just after" map is drawn: two
+/// rebuilds with the paper's schedule, so the map shows the change under way.
+const JUST_AFTER: usize = 200;
+
+/// Run the jammed-finger experiment of the paper (§3.1, figs. 10-12).
+#[derive(Debug, clap::Args)]
+pub struct SimulateArgs {
+    /// Directory for the CSVs and PNGs (created if missing).
+    #[arg(long, value_name = "DIR")]
+    pub out: PathBuf,
+    /// Grasp trials to run.
+    #[arg(long, value_name = "N", default_value_t = NonZeroUsize::new(4000).expect("4000 > 0"))]
+    pub trials: NonZeroUsize,
+    /// Trials made with healthy fingers; one finger is jammed from the next
+    /// trial on. A value >= --trials never jams.
+    #[arg(long, value_name = "N", default_value_t = 2000)]
+    pub jam_at: usize,
+    /// Seed of the trial stream and of the query objects.
+    #[arg(long, value_name = "S", default_value_t = 0)]
+    pub seed: u64,
+    /// Measure the error every N trials.
+    #[arg(long, value_name = "N", default_value_t = NonZeroUsize::new(20).expect("20 > 0"))]
+    pub eval_every: NonZeroUsize,
+    /// Query objects the error is measured on, drawn once from the object
+    /// distribution.
+    #[arg(long, value_name = "N", default_value_t = NonZeroUsize::new(1000).expect("1000 > 0"))]
+    pub queries: NonZeroUsize,
+    /// Probability that a reported outcome is flipped, in [0, 1].
+    #[arg(long, value_name = "P", default_value_t = 0.0)]
+    pub p_flip: f64,
+    /// Trials after which to draw selectivity maps, comma-separated.
+    /// [default: the jam trial, 200 trials after it, and the last trial]
+    #[arg(long, value_name = "N,N,...", value_delimiter = ',')]
+    pub snapshot_at: Vec<usize>,
+    #[command(flatten)]
+    pub learning: LearningArgs,
+}
+
+/// Runs the experiment and writes every output file.
+pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
+    let started = Instant::now();
+    let params = args.learning.params()?;
+    let trials = args.trials.get();
+    let jam_at = (args.jam_at < trials).then_some(args.jam_at);
+    let snapshots = snapshot_trials(args, jam_at)?;
+    let config = JamExperimentConfig {
+        trials,
+        jam_at,
+        seed: args.seed,
+        eval_every: args.eval_every.get(),
+        queries: args.queries.get(),
+        p_flip: args.p_flip,
+        ..JamExperimentConfig::default()
+    };
+    let mut experiment = JamExperiment::new(config, params).context("invalid simulation setting")?;
+    fs::create_dir_all(&args.out)
+        .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
+
+    write_queries(&args.out.join("queries.csv"), &experiment)?;
+    let stream_path = args.out.join("stream.csv");
+    let mut stream = CsvOut::create(&stream_path, "a_x,a_y,success")?;
+    let progress = progress_bar(trials);
+
+    let mut curve = vec![experiment.curve_point()?];
+    let mut maps = Vec::new();
+    while let Some(trial) = experiment.step()? {
+        stream.trial(&trial)?;
+        let done = experiment.trials_done();
+        if experiment.curve_due() {
+            curve.push(experiment.curve_point()?);
+        }
+        if snapshots.contains(&done) {
+            let path = args.out.join(format!("selectivity_trial_{done}.png"));
+            draw_map(&path, &experiment)?;
+            maps.push(path);
+        }
+        progress.inc(1);
+    }
+    progress.finish_and_clear();
+    stream.finish()?;
+
+    let curve_csv = args.out.join("learning_curve.csv");
+    write_curve(&curve_csv, &curve)?;
+    let curve_png = args.out.join("learning_curve.png");
+    draw_curve(&curve_png, &curve, jam_at, args)?;
+
+    summarise(&curve, jam_at, &experiment);
+    println!("wrote {} and {}", curve_csv.display(), curve_png.display());
+    for m in &maps {
+        println!("wrote {}", m.display());
+    }
+    println!(
+        "wrote {} and {} ({:.1} s)",
+        stream_path.display(),
+        args.out.join("queries.csv").display(),
+        started.elapsed().as_secs_f64()
+    );
+    Ok(())
+}
+
+/// The snapshot trials asked for, or the defaults; each must be in 1..=trials.
+fn snapshot_trials(args: &SimulateArgs, jam_at: Option<usize>) -> anyhow::Result<Vec<usize>> {
+    let trials = args.trials.get();
+    if args.snapshot_at.is_empty() {
+        let mut s = match jam_at {
+            Some(j) if j > 0 => vec![j, (j + JUST_AFTER).min(trials)],
+            Some(_) => vec![JUST_AFTER.min(trials)],
+            None => vec![],
+        };
+        s.push(trials);
+        s.dedup();
+        return Ok(s);
+    }
+    for &s in &args.snapshot_at {
+        if s == 0 || s > trials {
+            bail!("--snapshot-at {s} is outside 1..={trials} (the trials run)");
+        }
+    }
+    Ok(args.snapshot_at.clone())
+}
+
+fn progress_bar(trials: usize) -> ProgressBar {
+    if !std::io::stderr().is_terminal() {
+        return ProgressBar::hidden();
+    }
+    let bar = ProgressBar::new(trials as u64);
+    if let Ok(style) = ProgressStyle::with_template("{bar:40} {pos}/{len} trials {elapsed_precise}") {
+        bar.set_style(style);
+    }
+    bar
+}
+
+/// A CSV file being written, with its path for error messages.
+struct CsvOut {
+    path: PathBuf,
+    out: BufWriter<File>,
+}
+
+impl CsvOut {
+    fn create(path: &Path, header: &str) -> anyhow::Result<Self> {
+        let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
+        let mut csv = CsvOut {
+            path: path.to_owned(),
+            out: BufWriter::new(file),
+        };
+        csv.line(format_args!("{header}"))?;
+        Ok(csv)
+    }
+
+    fn line(&mut self, row: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
+        writeln!(self.out, "{row}").with_context(|| format!("cannot write {}", self.path.display()))
+    }
+
+    /// One stream row; `{}` prints the shortest exact decimal, so a replay
+    /// reads back exactly the values learned here.
+    fn trial(&mut self, t: &Trial) -> anyhow::Result<()> {
+        self.line(format_args!(
+            "{},{},{}",
+            t.object.a_x(),
+            t.object.a_y(),
+            u8::from(t.success)
+        ))
+    }
+
+    fn finish(mut self) -> anyhow::Result<()> {
+        self.out
+            .flush()
+            .with_context(|| format!("cannot write {}", self.path.display()))
+    }
+}
+
+fn write_queries(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
+    let mut csv = CsvOut::create(path, "a_x,a_y")?;
+    for q in experiment.queries() {
+        csv.line(format_args!("{},{}", q.a_x(), q.a_y()))?;
+    }
+    csv.finish()
+}
+
+fn write_curve(path: &Path, curve: &[CurvePoint]) -> anyhow::Result<()> {
+    let mut csv = CsvOut::create(path, "trial,error,store_size")?;
+    for p in curve {
+        csv.line(format_args!("{},{},{}", p.trial, p.error, p.store_size))?;
+    }
+    csv.finish()
+}
+
+/// Draws the learned map now, with the boundary of the current truth.
+fn draw_map(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
+    let learner = experiment.learner();
+    let predicted = Grid::try_sample(MAP_CELLS, MAP_CELLS, MAP_RANGE_M, MAP_RANGE_M, |x, y| {
+        anyhow::Ok(learner.predict(&[x, y])?.feasible)
+    })?;
+    let map = experiment.config().map;
+    let gripper = experiment.config().gripper;
+    let fingers = experiment.current_fingers();
+    // The truth of a z-approach map depends only on (a_x, a_y); a_z is set to
+    // the largest extent so that the point is a valid object wherever a_x <= a_y.
+    // Below the diagonal (no objects there; the plot pales it out) the point is
+    // moved up onto it, so no spurious boundary is traced there.
+    let truth = Grid::sample(TRUTH_CELLS, TRUTH_CELLS, MAP_RANGE_M, MAP_RANGE_M, |x, y| {
+        darling_grasp::gripper::SuperquadricObject::new(x, x.max(y), MAP_RANGE_M.end)
+            .is_ok_and(|o| gripper.feasible(&o, map.orientation, map.approach, fingers))
+    })?;
+    let exemplars: Vec<MapPoint> = learner
+        .exemplars()
+        .map(|e| MapPoint {
+            x_m: e.location[0],
+            y_m: e.location[1],
+            success: e.success,
+        })
+        .collect();
+    let state = match fingers {
+        FingerState::Healthy => "healthy fingers",
+        FingerState::Jammed => "finger jammed",
+    };
+    let [x_name, y_name] = map.attribute_names();
+    let title = format!(
+        "{} / {} approach, after trial {} ({state}, {} stored)",
+        map.orientation,
+        map.approach,
+        experiment.trials_done(),
+        learner.len()
+    );
+    draw_selectivity_map(
+        path,
+        &SelectivityMapPlot {
+            title: &title,
+            x_name,
+            y_name,
+            predicted: &predicted,
+            truth: &truth,
+            exemplars: &exemplars,
+            ordered: true,
+        },
+    )?;
+    Ok(())
+}
+
+fn draw_curve(
+    path: &Path,
+    curve: &[CurvePoint],
+    jam_at: Option<usize>,
+    args: &SimulateArgs,
+) -> anyhow::Result<()> {
+    let error: Vec<(f64, f64)> = curve.iter().map(|p| (p.trial as f64, p.error)).collect();
+    let store: Vec<(f64, f64)> = curve
+        .iter()
+        .map(|p| (p.trial as f64, p.store_size as f64))
+        .collect();
+    let title = format!(
+        "Learning curve, z_up / z approach (seed {}, {} queries)",
+        args.seed,
+        args.queries.get()
+    );
+    let fault_label = jam_at.map(|j| format!("finger jams after trial {j}"));
+    draw_learning_curve(
+        path,
+        &LearningCurvePlot {
+            title: &title,
+            error: &error,
+            store_size: &store,
+            fault_at: jam_at.map(|j| j as f64),
+            fault_label: fault_label.as_deref().unwrap_or(""),
+        },
+    )?;
+    Ok(())
+}
+
+/// Prints the numbers a reader checks against fig. 12.
+fn summarise(curve: &[CurvePoint], jam_at: Option<usize>, experiment: &JamExperiment) {
+    let last = curve.last().copied();
+    match jam_at {
+        Some(j) => {
+            let before = curve.iter().rev().find(|p| p.trial <= j);
+            let peak = curve
+                .iter()
+                .filter(|p| p.trial > j)
+                .max_by(|a, b| a.error.total_cmp(&b.error));
+            if let (Some(b), Some(p), Some(l)) = (before, peak, last) {
+                println!(
+                    "error {:.3} at trial {} (before the jam), peak {:.3} at trial {}, {:.3} at trial {}; {} exemplars stored",
+                    b.error,
+                    b.trial,
+                    p.error,
+                    p.trial,
+                    l.error,
+                    l.trial,
+                    experiment.learner().len()
+                );
+            }
+        }
+        None => {
+            if let Some(l) = last {
+                println!(
+                    "error {:.3} at trial {}; {} exemplars stored",
+                    l.error,
+                    l.trial,
+                    experiment.learner().len()
+                );
+            }
+        }
+    }
+}
