@@ -5,8 +5,13 @@
 //! installation needed).
 
 pub mod args;
+pub mod feasibility;
 pub mod msgs;
 pub mod names;
+pub mod param_server;
+pub mod param_store;
 pub mod params_file;
 pub mod qos;
+pub mod runtime;
+pub mod service_util;
 pub mod std_msgs;

@@ -1,0 +1,422 @@
+//! ROS wiring of the feasibility node.
+//!
+//! Everything runs on one tokio current-thread runtime inside a `LocalSet`:
+//! the ros2-client spinner, the outcome subscriptions, the feasibility
+//! service, the parameter services and a 1 Hz diagnostics timer share the
+//! state through `Rc<RefCell<_>>` without locks, and no borrow is held across
+//! an `await`. Tree rebuilds are the only heavy work; they run on tokio's
+//! blocking pool (at most [`MAX_PARALLEL_BUILDS`] at a time) while the
+//! previous tree keeps answering (the paper's §4 interleaved schedule), so a
+//! query never waits for a rebuild.
+
+use std::{cell::RefCell, rc::Rc, sync::Arc, time::Instant};
+
+use anyhow::anyhow;
+use futures::StreamExt;
+use ros2_client::{ParameterValue, Publisher, ServiceMapping};
+use tokio::sync::{Semaphore, mpsc};
+
+use super::{
+    image,
+    params::{self, LEARNING},
+    state::{FeasibilityState, RebuildJob},
+};
+use crate::ros::{
+    args::NodeSetup,
+    msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome},
+    param_server::{ApplyFn, ParamServer},
+    param_store::ParamStore,
+    qos, runtime,
+    service_util::ReplyGate,
+    std_msgs::{DiagnosticArray, DiagnosticStatus, Header, Image, KeyValue, Time},
+};
+
+/// Tree builds allowed at once; the machine's other work keeps the rest.
+pub const MAX_PARALLEL_BUILDS: usize = 2;
+
+/// Default node name.
+pub const NODE_NAME: &str = "feasibility_node";
+
+/// Declared parameters with start-up overrides applied and checked.
+pub fn startup_params(setup: &NodeSetup) -> anyhow::Result<ParamStore> {
+    let mut store = ParamStore::new(params::specs());
+    for (name, value) in &setup.parameters {
+        let checked = store
+            .check(name, value, true)
+            .map_err(|e| anyhow!("start-up parameter: {e}"))?;
+        store.store(name, checked);
+    }
+    params::learner_params(&store, &[]).map_err(|e| anyhow!("start-up parameters: {e}"))?;
+    Ok(store)
+}
+
+struct Shared {
+    state: RefCell<FeasibilityState>,
+    store: Rc<RefCell<ParamStore>>,
+    images: Vec<Publisher<Image>>,
+    image_size_m: f64,
+    image_pixels: u32,
+    jobs: mpsc::UnboundedSender<RebuildJob>,
+}
+
+impl Shared {
+    fn publish_image(&self, map: usize) {
+        let state = self.state.borrow();
+        let (Some(m), Some(publisher)) = (state.maps().maps().get(map), self.images.get(map)) else {
+            return;
+        };
+        let img = image::render(m, self.image_size_m, self.image_pixels, Time::now());
+        if let Err(e) = publisher.publish(img) {
+            log::warn!("cannot publish selection-map image: {e:?}");
+        }
+    }
+
+    fn dispatch(&self, jobs: impl IntoIterator<Item = RebuildJob>) {
+        for job in jobs {
+            // The receiver lives as long as the node; a send error means shutdown.
+            let _ = self.jobs.send(job);
+        }
+    }
+
+    /// Validates a parameter change as a whole and applies it.
+    fn apply_params(&self, changes: &[(String, ParameterValue)]) -> Result<(), String> {
+        let mut checked = Vec::with_capacity(changes.len());
+        {
+            let store = self.store.borrow();
+            for (name, value) in changes {
+                checked.push((name.clone(), store.check(name, value, false)?));
+            }
+        }
+        let learning_changed = checked.iter().any(|(n, _)| LEARNING.contains(&n.as_str()));
+        let new_params = params::learner_params(&self.store.borrow(), &checked)?;
+        {
+            let mut store = self.store.borrow_mut();
+            for (name, value) in &checked {
+                store.store(name, value.clone());
+            }
+        }
+        if learning_changed {
+            let jobs = self.state.borrow_mut().set_params(new_params);
+            log::info!(
+                "parameters changed ({}); relabelling {} maps in the background",
+                checked
+                    .iter()
+                    .map(|(n, v)| format!("{n}={v:?}"))
+                    .collect::<Vec<_>>()
+                    .join(", "),
+                jobs.len()
+            );
+            self.dispatch(jobs);
+        }
+        Ok(())
+    }
+}
+
+/// Runs the node until SIGINT/SIGTERM. Call inside a `LocalSet`.
+pub async fn run(setup: NodeSetup) -> anyhow::Result<()> {
+    let store = startup_params(&setup)?;
+    let learner_params = params::learner_params(&store, &[]).map_err(|e| anyhow!(e))?;
+    let context = runtime::create_context(&setup)?;
+    let mut node = runtime::create_node(&context, &setup)?;
+    runtime::attach_rosout(&node);
+
+    let topics: Vec<String> = store.strings("outcome_topics").unwrap_or_default().to_vec();
+    if topics.is_empty() {
+        return Err(anyhow!("outcome_topics is empty: give at least one topic"));
+    }
+    let mut subscriptions = Vec::new();
+    for t in &topics {
+        let name = runtime::ros_name(&setup, t)?;
+        let topic = node
+            .create_topic(&name, GraspOutcome::type_name(), &qos::outcomes())
+            .map_err(|e| anyhow!("cannot create topic {t}: {e:?}"))?;
+        let sub = node
+            .create_subscription::<GraspOutcome>(&topic, Some(qos::outcomes()))
+            .map_err(|e| anyhow!("cannot subscribe to {t}: {e:?}"))?;
+        log::info!("learning from {}", setup.resolve(t).unwrap_or_default());
+        subscriptions.push(sub);
+    }
+
+    let service_name = runtime::ros_name(&setup, store.string("feasibility_service").unwrap_or(""))?;
+    let server = Rc::new(
+        node.create_server::<GraspFeasibilityRequest, GraspFeasibilityResponse>(
+            ServiceMapping::Enhanced,
+            &service_name,
+            &GraspFeasibilityResponse::service_type_name(),
+            qos::services(),
+            qos::services(),
+        )
+        .map_err(|e| anyhow!("cannot create the feasibility service: {e:?}"))?,
+    );
+
+    let diag_name = runtime::ros_name(&setup, "/diagnostics")?;
+    let diag_topic = node
+        .create_topic(&diag_name, DiagnosticArray::type_name(), &qos::status())
+        .map_err(|e| anyhow!("cannot create /diagnostics: {e:?}"))?;
+    let diagnostics: Publisher<DiagnosticArray> = node
+        .create_publisher(&diag_topic, Some(qos::status()))
+        .map_err(|e| anyhow!("cannot publish /diagnostics: {e:?}"))?;
+
+    let state =
+        FeasibilityState::new(learner_params).map_err(|e| anyhow!("cannot build the selection maps: {e}"))?;
+    let prefix = store
+        .string("map_topic_prefix")
+        .unwrap_or("/selection_maps")
+        .to_owned();
+    let mut images = Vec::new();
+    for m in state.maps().maps() {
+        let name = runtime::ros_name(&setup, &format!("{prefix}/{}/{}", m.orientation(), m.approach()))?;
+        let topic = node
+            .create_topic(&name, Image::type_name(), &qos::latched())
+            .map_err(|e| anyhow!("cannot create image topic: {e:?}"))?;
+        images.push(
+            node.create_publisher(&topic, Some(qos::latched()))
+                .map_err(|e| anyhow!("cannot publish images: {e:?}"))?,
+        );
+    }
+
+    let param_server = ParamServer::new(&mut node, &context)?;
+    let spinner = node
+        .spinner()
+        .map_err(|e| anyhow!("cannot start the spinner: {e:?}"))?;
+    tokio::task::spawn_local(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("spinner stopped: {e:?}");
+        }
+    });
+
+    let (jobs_tx, jobs_rx) = mpsc::unbounded_channel();
+    let shared = Rc::new(Shared {
+        state: RefCell::new(state),
+        image_size_m: store.f64("map_image_size_m").unwrap_or(0.08),
+        image_pixels: u32::try_from(store.i64("map_image_pixels").unwrap_or(160)).unwrap_or(160),
+        store: Rc::new(RefCell::new(store)),
+        images,
+        jobs: jobs_tx,
+    });
+    for i in 0..shared.images.len() {
+        shared.publish_image(i);
+    }
+
+    let gate = ReplyGate::new(&context);
+    let apply: ApplyFn = {
+        let shared = Rc::clone(&shared);
+        Rc::new(move |changes| shared.apply_params(changes))
+    };
+    let tasks = [
+        tokio::task::spawn_local(param_server.run(Rc::clone(&shared.store), apply, gate.clone())),
+        tokio::task::spawn_local(rebuilder(Rc::clone(&shared), jobs_rx)),
+    ];
+
+    log::info!(
+        "{} ready on domain {}: service {}, {} maps",
+        setup.fully_qualified_name(),
+        setup.domain_id,
+        setup
+            .resolve(shared.store.borrow().string("feasibility_service").unwrap_or(""))
+            .unwrap_or_default(),
+        shared.images.len()
+    );
+
+    let mut outcomes =
+        futures::stream::select_all(subscriptions.iter().map(|s| s.async_stream().boxed_local()));
+    let mut requests = server.receive_request_stream();
+    let mut tick = tokio::time::interval(std::time::Duration::from_secs(1));
+    let fqn = setup.fully_qualified_name();
+    let shutdown = runtime::shutdown_signal();
+    tokio::pin!(shutdown);
+    loop {
+        tokio::select! {
+            () = &mut shutdown => break,
+            Some(r) = outcomes.next() => match r {
+                Ok((outcome, _info)) => on_outcome(&shared, &outcome),
+                Err(e) => {
+                    let n = {
+                        let mut st = shared.state.borrow_mut();
+                        let n = st.counters.rejected.entry("malformed").or_default();
+                        *n += 1;
+                        *n
+                    };
+                    if should_log(n) {
+                        log::warn!("rejected a malformed grasp outcome (#{n}): {e:?}");
+                    }
+                }
+            },
+            Some(r) = requests.next() => match r {
+                Ok((id, req)) => {
+                    let received = Instant::now();
+                    let response = shared.state.borrow_mut().query(&req);
+                    if response.status != GraspFeasibilityResponse::STATUS_OK {
+                        log::warn!("feasibility request refused: {}", response.message);
+                    }
+                    let server = Rc::clone(&server);
+                    let gate = gate.clone();
+                    tokio::task::spawn_local(async move {
+                        let waited = gate.wait(id).await;
+                        if let Err(e) = server.async_send_response(id, response).await {
+                            log::warn!("cannot send a feasibility response: {e:?}");
+                        }
+                        log::debug!(
+                            "feasibility request {} answered in {:?} (waited {waited:?} for the reply reader)",
+                            id.sequence_number,
+                            received.elapsed()
+                        );
+                    });
+                }
+                Err(e) => {
+                    shared.state.borrow_mut().counters.queries_bad += 1;
+                    log::warn!("malformed feasibility request: {e:?}");
+                }
+            },
+            _ = tick.tick() => {
+                let report = diagnostics_report(&shared.state.borrow(), &fqn);
+                if let Err(e) = diagnostics.publish(report) {
+                    log::warn!("cannot publish /diagnostics: {e:?}");
+                }
+            }
+        }
+    }
+    log::info!("shutting down");
+    // Endpoints first, then the node, then the participant, so that DDS can
+    // announce each removal while its event loop still runs.
+    for t in tasks {
+        t.abort();
+        let _ = t.await;
+    }
+    drop(outcomes);
+    drop(requests);
+    drop(subscriptions);
+    drop(diagnostics);
+    drop(server);
+    drop(shared);
+    node.stop_spinner();
+    tokio::time::sleep(std::time::Duration::from_millis(100)).await;
+    drop(node);
+    drop(context);
+    Ok(())
+}
+
+fn should_log(count: u64) -> bool {
+    count <= 10 || count.is_multiple_of(1000)
+}
+
+fn on_outcome(shared: &Rc<Shared>, outcome: &GraspOutcome) {
+    let result = shared.state.borrow_mut().ingest(outcome);
+    match result {
+        Ok(job) => shared.dispatch(job),
+        Err(reason) => {
+            let n = shared
+                .state
+                .borrow()
+                .counters
+                .rejected
+                .get(reason.kind())
+                .copied()
+                .unwrap_or(0);
+            if should_log(n) {
+                log::warn!(
+                    "rejected grasp outcome (source '{}', trial {}): {reason} [{} #{n}]",
+                    outcome.source,
+                    outcome.trial_id,
+                    reason.kind()
+                );
+            }
+        }
+    }
+}
+
+/// Runs rebuild jobs on the blocking pool and installs their trees.
+async fn rebuilder(shared: Rc<Shared>, mut jobs: mpsc::UnboundedReceiver<RebuildJob>) {
+    let permits = Arc::new(Semaphore::new(MAX_PARALLEL_BUILDS));
+    while let Some(job) = jobs.recv().await {
+        let Ok(permit) = Arc::clone(&permits).acquire_owned().await else {
+            break;
+        };
+        let shared = Rc::clone(&shared);
+        tokio::task::spawn_local(async move {
+            let built = tokio::task::spawn_blocking(move || {
+                let start = Instant::now();
+                let (map, tree) = job.build();
+                (map, tree, start.elapsed().as_secs_f64())
+            })
+            .await;
+            drop(permit);
+            match built {
+                Ok((map, tree, seconds)) => {
+                    let next = shared.state.borrow_mut().install(map, tree, seconds);
+                    shared.publish_image(map);
+                    shared.dispatch(next);
+                }
+                Err(e) => log::error!("a tree build failed: {e}"),
+            }
+        });
+    }
+}
+
+fn kv(key: &str, value: impl ToString) -> KeyValue {
+    KeyValue {
+        key: key.to_owned(),
+        value: value.to_string(),
+    }
+}
+
+/// The /diagnostics message: one status for the node, one per map.
+pub fn diagnostics_report(state: &FeasibilityState, fqn: &str) -> DiagnosticArray {
+    let c = &state.counters;
+    let mut values = vec![
+        kv("outcomes_accepted", c.accepted),
+        kv("outcomes_rejected", c.rejected_total()),
+        kv("queries_served", c.queries_ok),
+        kv("queries_refused", c.queries_bad),
+    ];
+    values.extend(c.rejected.iter().map(|(k, v)| kv(&format!("rejected_{k}"), v)));
+    let maps = state.map_report();
+    let mut status = vec![DiagnosticStatus {
+        level: if c.rejected_total() > 0 {
+            DiagnosticStatus::WARN
+        } else {
+            DiagnosticStatus::OK
+        },
+        name: format!("{}: learner", fqn.trim_start_matches('/')),
+        message: format!(
+            "{} outcomes learned, {} rejected, {} queries served",
+            c.accepted,
+            c.rejected_total(),
+            c.queries_ok
+        ),
+        hardware_id: fqn.to_owned(),
+        values,
+    }];
+    for m in maps {
+        status.push(DiagnosticStatus {
+            level: DiagnosticStatus::OK,
+            name: format!(
+                "{}: map {}/{}",
+                fqn.trim_start_matches('/'),
+                m.orientation,
+                m.approach
+            ),
+            message: format!("{} exemplars stored", m.stored),
+            hardware_id: fqn.to_owned(),
+            values: vec![
+                kv("store_size", m.stored),
+                kv("observations", m.observations),
+                kv("rebuilds", m.rebuilds),
+                kv(
+                    "last_rebuild_age_s",
+                    m.since_rebuild_s
+                        .map_or("never".to_owned(), |s| format!("{s:.3}")),
+                ),
+                kv("last_build_duration_s", format!("{:.6}", m.last_build_s)),
+                kv("rebuilding", m.building),
+            ],
+        });
+    }
+    DiagnosticArray {
+        header: Header {
+            stamp: Time::now(),
+            frame_id: String::new(),
+        },
+        status,
+    }
+}

@@ -1,0 +1,227 @@
+//! The feasibility node's ROS parameters: the learning parameters of the
+//! core (checked together by [`LearnerParams::check`]) and the node's wiring.
+
+use ros2_client::ParameterValue;
+
+use crate::core::params::{COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
+use crate::core::{LearnerParams, LearnerValidParams};
+use crate::ros::param_store::{ParamSpec, ParamStore, Range};
+
+/// Names of the parameters that feed [`LearnerParams`]; a change to any of
+/// them relabels every map (rebuild in the background).
+pub const LEARNING: [&str; 10] = [
+    "alpha",
+    "p_min",
+    "p_max",
+    "tau",
+    "beta",
+    "theta",
+    "rebuild_every",
+    "bin_size",
+    "max_depth",
+    "max_split_dims",
+];
+
+fn double(
+    name: &'static str,
+    default: f64,
+    from: f64,
+    to: f64,
+    description: &'static str,
+    constraints: &'static str,
+) -> ParamSpec {
+    ParamSpec {
+        name,
+        description,
+        constraints,
+        read_only: false,
+        range: Range::Double { from, to },
+        default: ParameterValue::Double(default),
+    }
+}
+
+fn integer(name: &'static str, default: i64, from: i64, to: i64, description: &'static str) -> ParamSpec {
+    ParamSpec {
+        name,
+        description,
+        constraints: "",
+        read_only: false,
+        range: Range::Integer { from, to },
+        default: ParameterValue::Integer(default),
+    }
+}
+
+fn read_only(name: &'static str, default: ParameterValue, description: &'static str) -> ParamSpec {
+    ParamSpec {
+        name,
+        description,
+        constraints: "set at start-up only",
+        read_only: true,
+        range: Range::None,
+        default,
+    }
+}
+
+/// Every declared parameter, at the core's defaults (the paper's §3.1 values).
+pub fn specs() -> Vec<ParamSpec> {
+    let d = LearnerValidParams::default();
+    vec![
+        double(
+            "alpha",
+            d.alpha(),
+            0.0,
+            1.0,
+            "Significance level of the Wilson interval (confidence 1 - alpha)",
+            "open interval (0, 1)",
+        ),
+        double(
+            "p_min",
+            d.p_min(),
+            0.0,
+            1.0,
+            "A region is feasible when its lower success bound exceeds p_min",
+            "p_max <= p_min",
+        ),
+        double(
+            "p_max",
+            d.p_max(),
+            0.0,
+            1.0,
+            "A region is infeasible when its upper success bound is below p_max",
+            "p_max <= p_min",
+        ),
+        double(
+            "tau",
+            d.tau(),
+            0.0,
+            1.0,
+            "Forgetting rate: weight factor of a coincident neighbour per new observation",
+            "(0, 1]",
+        ),
+        double(
+            "beta",
+            d.beta(),
+            0.0,
+            1.0,
+            "Fraction of the store decayed by each observation (m = max(1, round(beta * N)))",
+            "(0, 1]",
+        ),
+        double(
+            "theta",
+            d.theta(),
+            0.0,
+            1.0,
+            "Exemplars whose weight falls below theta are deleted",
+            "(0, 1]",
+        ),
+        integer(
+            "rebuild_every",
+            d.rebuild_every().get() as i64,
+            1,
+            COUNT_LIMIT as i64,
+            "Rebuild a map's tree (in the background) after this many new outcomes for it",
+        ),
+        integer(
+            "bin_size",
+            d.bin_size().get() as i64,
+            1,
+            COUNT_LIMIT as i64,
+            "k-D tree leaves hold bin_size to 2*bin_size-1 exemplars",
+        ),
+        integer(
+            "max_depth",
+            i64::from(d.max_depth()),
+            0,
+            i64::from(MAX_DEPTH_LIMIT),
+            "Deepest 2^k subdivision of an undecided k-D leaf",
+        ),
+        integer(
+            "max_split_dims",
+            d.max_split_dims().get() as i64,
+            1,
+            MAX_SPLIT_DIMS_LIMIT as i64,
+            "A 2^k split divides at most this many of the widest dimensions",
+        ),
+        read_only(
+            "outcome_topics",
+            ParameterValue::StringArray(vec!["/grasp_outcomes".into()]),
+            "Grasp-outcome topics to learn from (darling_grasp_msgs/msg/GraspOutcome), e.g. one per robot",
+        ),
+        read_only(
+            "feasibility_service",
+            ParameterValue::String("/grasp_feasibility".into()),
+            "Name of the feasibility service (darling_grasp_msgs/srv/GraspFeasibility)",
+        ),
+        read_only(
+            "map_topic_prefix",
+            ParameterValue::String("/selection_maps".into()),
+            "Selection-map images are published on <prefix>/<orientation>/<approach> (sensor_msgs/msg/Image)",
+        ),
+        ParamSpec {
+            name: "map_image_size_m",
+            description: "Extent of the selection-map images along each attribute axis, in meters",
+            constraints: "set at start-up only",
+            read_only: true,
+            range: Range::Double {
+                from: 0.001,
+                to: 10.0,
+            },
+            default: ParameterValue::Double(0.08),
+        },
+        ParamSpec {
+            name: "map_image_pixels",
+            description: "Width and height of the selection-map images, in pixels",
+            constraints: "set at start-up only",
+            read_only: true,
+            range: Range::Integer { from: 8, to: 1024 },
+            default: ParameterValue::Integer(160),
+        },
+    ]
+}
+
+/// Builds learning parameters from the store, with `changes` applied on top,
+/// and checks them together.
+pub fn learner_params(
+    store: &ParamStore,
+    changes: &[(String, ParameterValue)],
+) -> Result<LearnerValidParams, String> {
+    let get_f = |name: &str| -> f64 {
+        changes
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .and_then(|(_, v)| match v {
+                ParameterValue::Double(d) => Some(*d),
+                ParameterValue::Integer(i) => Some(*i as f64),
+                _ => None,
+            })
+            .or_else(|| store.f64(name))
+            .unwrap_or(f64::NAN)
+    };
+    let get_i = |name: &str| -> i64 {
+        changes
+            .iter()
+            .rev()
+            .find(|(n, _)| n == name)
+            .and_then(|(_, v)| match v {
+                ParameterValue::Integer(i) => Some(*i),
+                _ => None,
+            })
+            .or_else(|| store.i64(name))
+            .unwrap_or(0)
+    };
+    let count = |name: &str| usize::try_from(get_i(name)).unwrap_or(0);
+    LearnerParams::default()
+        .alpha(get_f("alpha"))
+        .p_min(get_f("p_min"))
+        .p_max(get_f("p_max"))
+        .tau(get_f("tau"))
+        .beta(get_f("beta"))
+        .theta(get_f("theta"))
+        .rebuild_every(count("rebuild_every"))
+        .bin_size(count("bin_size"))
+        .max_depth(u32::try_from(get_i("max_depth")).unwrap_or(u32::MAX))
+        .max_split_dims(count("max_split_dims"))
+        .check()
+        .map_err(|e| e.to_string())
+}

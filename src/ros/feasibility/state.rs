@@ -1,0 +1,592 @@
+//! The feasibility node's state, without any ROS I/O: outcome validation and
+//! counters, the selection maps, background-rebuild bookkeeping and query
+//! answers. The node feeds it messages; tests drive it directly.
+
+use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::time::Instant;
+
+use crate::core::{DarlingTree, LearnerValidParams, Prediction, SelectionMaps, TrainingSet};
+use crate::gripper::{OBJECT_DESCRIPTION, selection_map_specs};
+use crate::ros::msgs::{GraspCandidate, GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
+
+/// Why an outcome was rejected. Each reason has its own counter.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[non_exhaustive]
+pub enum Rejection {
+    /// `source` is empty.
+    #[error("empty source")]
+    EmptySource,
+    /// `object_extents` does not hold exactly three values.
+    #[error("object_extents must hold 3 values (a_x, a_y, a_z), got {0}")]
+    WrongLength(usize),
+    /// A NaN or infinite extent.
+    #[error("object_extents[{index}] is not finite: {value}")]
+    NotFinite {
+        /// Position in the array.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// A zero or negative extent.
+    #[error("object_extents[{index}] must be > 0 m, got {value}")]
+    NotPositive {
+        /// Position in the array.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
+    /// Extents not in canonical order.
+    #[error("object_extents must be sorted a_x <= a_y <= a_z, got {0:?}")]
+    NotSorted(Vec<f64>),
+    /// No selection map has this orientation.
+    #[error("unknown orientation '{given}', expected one of {known}")]
+    UnknownOrientation {
+        /// The orientation given.
+        given: String,
+        /// The known ones.
+        known: String,
+    },
+    /// No selection map has this approach (for this orientation).
+    #[error("unknown approach '{given}', expected one of {known}")]
+    UnknownApproach {
+        /// The approach given.
+        given: String,
+        /// The known ones.
+        known: String,
+    },
+    /// The (source, trial_id) pair was seen before.
+    #[error("duplicate trial id {trial_id} from source '{source_name}'")]
+    Duplicate {
+        /// The source.
+        source_name: String,
+        /// The repeated trial id.
+        trial_id: u64,
+    },
+}
+
+impl Rejection {
+    /// Short name of the reason, used as a counter key in /diagnostics.
+    pub fn kind(&self) -> &'static str {
+        match self {
+            Rejection::EmptySource => "empty_source",
+            Rejection::WrongLength(_) => "wrong_length",
+            Rejection::NotFinite { .. } => "not_finite",
+            Rejection::NotPositive { .. } => "not_positive",
+            Rejection::NotSorted(_) => "not_sorted",
+            Rejection::UnknownOrientation { .. } => "unknown_orientation",
+            Rejection::UnknownApproach { .. } => "unknown_approach",
+            Rejection::Duplicate { .. } => "duplicate",
+        }
+    }
+}
+
+/// Checks extents: exactly 3 finite values > 0 in ascending order.
+pub fn check_extents(extents: &[f64]) -> Result<[f64; 3], Rejection> {
+    let [a, b, c] = extents else {
+        return Err(Rejection::WrongLength(extents.len()));
+    };
+    for (index, &value) in extents.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(Rejection::NotFinite { index, value });
+        }
+        if value <= 0.0 {
+            return Err(Rejection::NotPositive { index, value });
+        }
+    }
+    if !(a <= b && b <= c) {
+        return Err(Rejection::NotSorted(extents.to_vec()));
+    }
+    Ok([*a, *b, *c])
+}
+
+/// Remembers the trial ids seen per source, in bounded memory.
+///
+/// Ids are kept exactly up to [`TrialIds::WINDOW`] per source; beyond that
+/// the smallest are dropped and any id at or below the largest dropped one
+/// counts as a duplicate (robots number trials upwards, so such an id is a
+/// replay of an old trial).
+#[derive(Debug, Default)]
+struct TrialIds {
+    seen: BTreeSet<u64>,
+    floor: Option<u64>,
+}
+
+impl TrialIds {
+    const WINDOW: usize = 100_000;
+
+    fn insert(&mut self, id: u64) -> bool {
+        if self.floor.is_some_and(|f| id <= f) || !self.seen.insert(id) {
+            return false;
+        }
+        while self.seen.len() > Self::WINDOW {
+            self.floor = self.seen.pop_first();
+        }
+        true
+    }
+}
+
+/// A tree to build off the node's thread.
+#[derive(Debug)]
+pub struct RebuildJob {
+    /// Index of the map in [`SelectionMaps::maps`].
+    pub map: usize,
+    /// Snapshot of the map's store.
+    pub set: TrainingSet,
+    /// Parameters to build with.
+    pub params: LearnerValidParams,
+}
+
+impl RebuildJob {
+    /// Builds the tree (pure; run it on a blocking pool).
+    pub fn build(self) -> (usize, DarlingTree) {
+        (self.map, DarlingTree::build(&self.set, &self.params))
+    }
+}
+
+/// Per-map bookkeeping next to the core's learner.
+#[derive(Debug, Default, Clone)]
+struct MapStatus {
+    building: bool,
+    again: bool,
+    rebuilds: u64,
+    last_rebuild: Option<Instant>,
+    last_build_s: f64,
+}
+
+/// Counters published on /diagnostics.
+#[derive(Debug, Default, Clone)]
+pub struct Counters {
+    /// Outcomes learned.
+    pub accepted: u64,
+    /// Outcomes rejected, by reason.
+    pub rejected: BTreeMap<&'static str, u64>,
+    /// Queries answered with STATUS_OK.
+    pub queries_ok: u64,
+    /// Queries answered with an error status.
+    pub queries_bad: u64,
+}
+
+impl Counters {
+    /// All rejected outcomes.
+    pub fn rejected_total(&self) -> u64 {
+        self.rejected.values().sum()
+    }
+}
+
+/// The learner side of the node.
+pub struct FeasibilityState {
+    maps: SelectionMaps,
+    status: Vec<MapStatus>,
+    trial_ids: HashMap<String, TrialIds>,
+    params: LearnerValidParams,
+    /// Counters for /diagnostics.
+    pub counters: Counters,
+}
+
+impl FeasibilityState {
+    /// Nine maps (three orientations × three approaches) over the object
+    /// extents, as the gripper model defines them.
+    pub fn new(params: LearnerValidParams) -> Result<Self, crate::core::CoreError> {
+        let maps = SelectionMaps::new(&OBJECT_DESCRIPTION, &selection_map_specs(), &params)?;
+        let status = vec![MapStatus::default(); maps.maps().len()];
+        Ok(Self {
+            maps,
+            status,
+            trial_ids: HashMap::new(),
+            params,
+            counters: Counters::default(),
+        })
+    }
+
+    /// The selection maps.
+    pub fn maps(&self) -> &SelectionMaps {
+        &self.maps
+    }
+
+    /// Parameters in force.
+    pub fn params(&self) -> &LearnerValidParams {
+        &self.params
+    }
+
+    fn known(&self, f: impl Fn(&crate::core::SelectionMap) -> &str) -> String {
+        let mut names: Vec<&str> = self.maps.maps().iter().map(f).collect();
+        names.dedup();
+        names.sort_unstable();
+        names.dedup();
+        names.join(", ")
+    }
+
+    fn map_index(&self, orientation: &str, approach: &str) -> Result<usize, Rejection> {
+        if let Some(i) = self
+            .maps
+            .maps()
+            .iter()
+            .position(|m| m.orientation() == orientation && m.approach() == approach)
+        {
+            return Ok(i);
+        }
+        if !self.maps.maps().iter().any(|m| m.orientation() == orientation) {
+            return Err(Rejection::UnknownOrientation {
+                given: orientation.to_owned(),
+                known: self.known(|m| m.orientation()),
+            });
+        }
+        Err(Rejection::UnknownApproach {
+            given: approach.to_owned(),
+            known: self.known(|m| m.approach()),
+        })
+    }
+
+    /// Validates and learns one outcome. Returns a rebuild job when the
+    /// outcome's map is due and not already building.
+    pub fn ingest(&mut self, outcome: &GraspOutcome) -> Result<Option<RebuildJob>, Rejection> {
+        let result = self.try_ingest(outcome);
+        match &result {
+            Ok(_) => self.counters.accepted += 1,
+            Err(r) => *self.counters.rejected.entry(r.kind()).or_default() += 1,
+        }
+        result
+    }
+
+    fn try_ingest(&mut self, outcome: &GraspOutcome) -> Result<Option<RebuildJob>, Rejection> {
+        if outcome.source.is_empty() {
+            return Err(Rejection::EmptySource);
+        }
+        let extents = check_extents(&outcome.object_extents)?;
+        let map = self.map_index(&outcome.orientation, &outcome.approach)?;
+        let ids = self.trial_ids.entry(outcome.source.clone()).or_default();
+        if !ids.insert(outcome.trial_id) {
+            return Err(Rejection::Duplicate {
+                source_name: outcome.source.clone(),
+                trial_id: outcome.trial_id,
+            });
+        }
+        let observed = self
+            .maps
+            .observe(&outcome.orientation, &outcome.approach, &extents, outcome.success)
+            // Validated above; the core's own checks would only repeat ours.
+            .map_err(|_| Rejection::WrongLength(outcome.object_extents.len()))?;
+        if observed.rebuild_due {
+            return Ok(self.request_rebuild(map));
+        }
+        Ok(None)
+    }
+
+    /// Starts a rebuild of `map`, or marks it to run again when one is in flight.
+    pub fn request_rebuild(&mut self, map: usize) -> Option<RebuildJob> {
+        let status = self.status.get_mut(map)?;
+        if status.building {
+            status.again = true;
+            return None;
+        }
+        status.building = true;
+        let learner = self.maps.maps_mut().get_mut(map)?.learner_mut();
+        Some(RebuildJob {
+            map,
+            set: learner.take_training_set(),
+            params: self.params.clone(),
+        })
+    }
+
+    /// Installs a finished tree; returns the next job when more outcomes (or a
+    /// parameter change) arrived during the build.
+    pub fn install(&mut self, map: usize, tree: DarlingTree, build_s: f64) -> Option<RebuildJob> {
+        let status = self.status.get_mut(map)?;
+        status.building = false;
+        status.rebuilds += 1;
+        status.last_rebuild = Some(Instant::now());
+        status.last_build_s = build_s;
+        let again = std::mem::take(&mut status.again);
+        self.maps
+            .maps_mut()
+            .get_mut(map)?
+            .learner_mut()
+            .install_tree(tree);
+        if again { self.request_rebuild(map) } else { None }
+    }
+
+    /// Applies new learning parameters and relabels every map in the background.
+    pub fn set_params(&mut self, params: LearnerValidParams) -> Vec<RebuildJob> {
+        self.params = params.clone();
+        for m in self.maps.maps_mut() {
+            m.learner_mut().set_params(params.clone());
+        }
+        (0..self.status.len())
+            .filter_map(|i| self.request_rebuild(i))
+            .collect()
+    }
+
+    /// Answers a feasibility request; never fails, errors become statuses.
+    pub fn query(&mut self, req: &GraspFeasibilityRequest) -> GraspFeasibilityResponse {
+        let response = self.try_query(req);
+        if response.status == GraspFeasibilityResponse::STATUS_OK {
+            self.counters.queries_ok += 1;
+        } else {
+            self.counters.queries_bad += 1;
+        }
+        response
+    }
+
+    fn try_query(&self, req: &GraspFeasibilityRequest) -> GraspFeasibilityResponse {
+        type R = GraspFeasibilityResponse;
+        let extents = match check_extents(&req.object_extents) {
+            Ok(e) => e,
+            Err(e) => return R::error(R::STATUS_BAD_EXTENTS, e.to_string()),
+        };
+        let orientation = (!req.orientation.is_empty()).then_some(req.orientation.as_str());
+        let approach = (!req.approach.is_empty()).then_some(req.approach.as_str());
+        if let Some(o) = orientation
+            && !self.maps.maps().iter().any(|m| m.orientation() == o)
+        {
+            let known = self.known(|m| m.orientation());
+            return R::error(
+                R::STATUS_UNKNOWN_ORIENTATION,
+                format!("unknown orientation '{o}', expected one of {known} or empty for all"),
+            );
+        }
+        if let Some(a) = approach
+            && !self.maps.maps().iter().any(|m| m.approach() == a)
+        {
+            let known = self.known(|m| m.approach());
+            return R::error(
+                R::STATUS_UNKNOWN_APPROACH,
+                format!("unknown approach '{a}', expected one of {known} or empty for all"),
+            );
+        }
+        match self.maps.rank(&extents, orientation, approach) {
+            Ok(ranked) => R {
+                status: R::STATUS_OK,
+                message: String::new(),
+                candidates: ranked
+                    .iter()
+                    .map(|c| candidate(c.orientation, c.approach, &c.prediction))
+                    .collect(),
+            },
+            Err(e) => R::error(R::STATUS_UNKNOWN_APPROACH, e.to_string()),
+        }
+    }
+
+    /// Per-map figures for /diagnostics: (orientation, approach, stored,
+    /// observations, rebuilds, seconds since last rebuild, last build time s, building).
+    pub fn map_report(&self) -> Vec<MapReport> {
+        self.maps
+            .maps()
+            .iter()
+            .zip(&self.status)
+            .map(|(m, s)| MapReport {
+                orientation: m.orientation().to_owned(),
+                approach: m.approach().to_owned(),
+                stored: m.learner().len(),
+                observations: m.learner().observations(),
+                rebuilds: s.rebuilds,
+                since_rebuild_s: s.last_rebuild.map(|t| t.elapsed().as_secs_f64()),
+                last_build_s: s.last_build_s,
+                building: s.building,
+            })
+            .collect()
+    }
+}
+
+/// One map's line in /diagnostics.
+#[derive(Debug, Clone, PartialEq)]
+pub struct MapReport {
+    /// Orientation name.
+    pub orientation: String,
+    /// Approach name.
+    pub approach: String,
+    /// Exemplars in the store.
+    pub stored: usize,
+    /// Outcomes learned.
+    pub observations: u64,
+    /// Trees built.
+    pub rebuilds: u64,
+    /// Seconds since the last tree was installed.
+    pub since_rebuild_s: Option<f64>,
+    /// How long the last build took, in seconds.
+    pub last_build_s: f64,
+    /// Whether a build is running.
+    pub building: bool,
+}
+
+/// A core prediction as a service candidate.
+pub fn candidate(orientation: &str, approach: &str, p: &Prediction<'_>) -> GraspCandidate {
+    let (p_lower, p_upper) = p.interval.map_or((f64::NAN, f64::NAN), |i| (i.lower, i.upper));
+    GraspCandidate {
+        orientation: orientation.to_owned(),
+        approach: approach.to_owned(),
+        feasible: p.feasible,
+        p_lower,
+        p_upper,
+        support: p.support,
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::LearnerParams;
+
+    fn outcome(id: u64, extents: Vec<f64>, success: bool) -> GraspOutcome {
+        GraspOutcome {
+            source: "test".into(),
+            trial_id: id,
+            orientation: "z_up".into(),
+            approach: "z".into(),
+            object_extents: extents,
+            success,
+            ..GraspOutcome::default()
+        }
+    }
+
+    fn state(rebuild_every: usize) -> FeasibilityState {
+        FeasibilityState::new(
+            LearnerParams::default()
+                .rebuild_every(rebuild_every)
+                .check()
+                .unwrap(),
+        )
+        .unwrap()
+    }
+
+    #[test]
+    fn bad_outcomes_are_rejected_and_counted() {
+        let mut s = state(100);
+        let cases = [
+            (outcome(1, vec![0.01, 0.02], true), "wrong_length"),
+            (outcome(2, vec![0.01, f64::NAN, 0.03], true), "not_finite"),
+            (outcome(3, vec![0.0, 0.02, 0.03], true), "not_positive"),
+            (outcome(4, vec![0.03, 0.02, 0.01], true), "not_sorted"),
+            (
+                GraspOutcome {
+                    orientation: "w_up".into(),
+                    ..outcome(5, vec![0.01, 0.02, 0.03], true)
+                },
+                "unknown_orientation",
+            ),
+            (
+                GraspOutcome {
+                    approach: "q".into(),
+                    ..outcome(6, vec![0.01, 0.02, 0.03], true)
+                },
+                "unknown_approach",
+            ),
+            (
+                GraspOutcome {
+                    source: String::new(),
+                    ..outcome(7, vec![0.01, 0.02, 0.03], true)
+                },
+                "empty_source",
+            ),
+        ];
+        for (o, kind) in &cases {
+            let err = s.ingest(o).unwrap_err();
+            assert_eq!(err.kind(), *kind, "{err}");
+        }
+        assert!(s.ingest(&outcome(8, vec![0.01, 0.02, 0.03], true)).is_ok());
+        assert_eq!(
+            s.ingest(&outcome(8, vec![0.01, 0.02, 0.03], true))
+                .unwrap_err()
+                .kind(),
+            "duplicate"
+        );
+        assert_eq!(s.counters.accepted, 1);
+        assert_eq!(s.counters.rejected_total(), 8);
+    }
+
+    #[test]
+    fn rebuild_runs_in_the_background_and_coalesces() {
+        let mut s = state(5);
+        let mut job = None;
+        for id in 0..5 {
+            job = s.ingest(&outcome(id, vec![0.01, 0.02, 0.03], true)).unwrap();
+        }
+        let job = job.expect("due after 5");
+        // While building, more due outcomes only mark a follow-up.
+        for id in 5..10 {
+            assert!(
+                s.ingest(&outcome(id, vec![0.01, 0.02, 0.03], true))
+                    .unwrap()
+                    .is_none()
+            );
+        }
+        let (map, tree) = job.build();
+        let next = s.install(map, tree, 0.0).expect("follow-up rebuild");
+        assert_eq!(next.map, map);
+        let (map, tree) = next.build();
+        assert!(s.install(map, tree, 0.0).is_none());
+    }
+
+    #[test]
+    fn queries_rank_and_reject() {
+        let mut s = state(10);
+        let r = s.query(&GraspFeasibilityRequest {
+            object_extents: vec![0.01, 0.02, 0.03],
+            ..Default::default()
+        });
+        assert_eq!(r.status, GraspFeasibilityResponse::STATUS_OK);
+        assert_eq!(r.candidates.len(), 9);
+        assert!(r.candidates.iter().all(|c| !c.feasible && c.p_lower.is_nan()));
+        let r = s.query(&GraspFeasibilityRequest {
+            object_extents: vec![0.01, 0.02, 0.03],
+            orientation: "z_up".into(),
+            approach: String::new(),
+        });
+        assert_eq!(r.candidates.len(), 3);
+        for (req, status) in [
+            (
+                GraspFeasibilityRequest {
+                    object_extents: vec![1.0],
+                    ..Default::default()
+                },
+                GraspFeasibilityResponse::STATUS_BAD_EXTENTS,
+            ),
+            (
+                GraspFeasibilityRequest {
+                    object_extents: vec![0.01, 0.02, 0.03],
+                    orientation: "up".into(),
+                    ..Default::default()
+                },
+                GraspFeasibilityResponse::STATUS_UNKNOWN_ORIENTATION,
+            ),
+            (
+                GraspFeasibilityRequest {
+                    object_extents: vec![0.01, 0.02, 0.03],
+                    approach: "k".into(),
+                    ..Default::default()
+                },
+                GraspFeasibilityResponse::STATUS_UNKNOWN_APPROACH,
+            ),
+        ] {
+            let r = s.query(&req);
+            assert_eq!(r.status, status, "{}", r.message);
+            assert!(!r.message.is_empty() && r.candidates.is_empty());
+        }
+        assert_eq!((s.counters.queries_ok, s.counters.queries_bad), (2, 3));
+    }
+
+    #[test]
+    fn learns_a_feasible_region() {
+        let mut s = state(50);
+        let mut jobs = Vec::new();
+        for id in 0..400u64 {
+            let w = 0.005 + 0.07 * ((id * 37 % 400) as f64 / 400.0);
+            let o = outcome(id, vec![w, 0.075, 0.078], w < 0.038);
+            jobs.extend(s.ingest(&o).unwrap());
+            while let Some(job) = jobs.pop() {
+                let (m, t) = job.build();
+                jobs.extend(s.install(m, t, 0.0));
+            }
+        }
+        let ask = |s: &mut FeasibilityState, w: f64| {
+            s.query(&GraspFeasibilityRequest {
+                object_extents: vec![w, 0.075, 0.078],
+                orientation: "z_up".into(),
+                approach: "z".into(),
+            })
+            .candidates[0]
+                .feasible
+        };
+        assert!(ask(&mut s, 0.015));
+        assert!(!ask(&mut s, 0.065));
+    }
+}

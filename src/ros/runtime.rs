@@ -1,0 +1,193 @@
+//! What both nodes need around ros2-client: a DDS context that honours
+//! `ROS_DOMAIN_ID` and `ROS_AUTOMATIC_DISCOVERY_RANGE`, logging to stderr and
+//! `/rosout`, absolute names, and a shutdown signal.
+
+use std::net::{IpAddr, Ipv4Addr};
+use std::sync::Mutex;
+
+use anyhow::{Context as _, anyhow};
+use ros2_client::{
+    Context, Name, Node, NodeName, NodeOptions, dds::rustdds::DomainParticipantBuilder,
+    log::LogLevel as RosLevel, rosout::NodeLoggingHandle, rosout::RosoutRaw,
+};
+
+use super::args::{DiscoveryRange, LogLevel, NodeSetup};
+
+/// Creates the DDS participant for `setup`.
+///
+/// With `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` only the loopback
+/// interface is used for multicast and advertised, so the node is not
+/// discoverable from other hosts, as Fast DDS does for rclcpp/rclpy nodes.
+pub fn create_context(setup: &NodeSetup) -> anyhow::Result<Context> {
+    let mut builder = DomainParticipantBuilder::new(setup.domain_id);
+    if setup.discovery == DiscoveryRange::Localhost {
+        builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
+    }
+    let participant = builder.build().map_err(|e| {
+        anyhow!(
+            "cannot create the DDS participant on domain {}: {e:?}",
+            setup.domain_id
+        )
+    })?;
+    Context::from_domain_participant(participant).map_err(|e| anyhow!("cannot create the ROS context: {e:?}"))
+}
+
+/// Creates the node named by `setup`. Parameter services are served by
+/// [`super::param_server`], so ros2-client's are turned off.
+pub fn create_node(context: &Context, setup: &NodeSetup) -> anyhow::Result<Node> {
+    let name = NodeName::new(&setup.namespace, &setup.node_name)
+        .map_err(|e| anyhow!("bad node name {}: {e:?}", setup.fully_qualified_name()))?;
+    let options = NodeOptions::new()
+        .enable_rosout(setup.rosout_logs)
+        .start_parameter_services(false);
+    context
+        .new_node(name, options)
+        .map_err(|e| anyhow!("cannot create node {}: {e:?}", setup.fully_qualified_name()))
+}
+
+/// Resolves `name` with the node's namespace and remapping rules and turns it
+/// into a ros2-client name (always absolute).
+pub fn ros_name(setup: &NodeSetup, name: &str) -> anyhow::Result<Name> {
+    let resolved = setup
+        .resolve(name)
+        .with_context(|| format!("resolving '{name}'"))?;
+    Name::parse(&resolved).map_err(|e| anyhow!("bad name '{resolved}': {e:?}"))
+}
+
+struct Logger {
+    level: log::LevelFilter,
+    stderr: bool,
+    logger_name: String,
+    rosout: Mutex<Option<NodeLoggingHandle>>,
+}
+
+impl log::Log for Logger {
+    fn enabled(&self, metadata: &log::Metadata<'_>) -> bool {
+        if metadata.target().starts_with(env!("CARGO_CRATE_NAME")) {
+            metadata.level() <= self.level
+        } else {
+            // DDS internals: only errors, they are rarely actionable.
+            metadata.level() <= log::Level::Error
+        }
+    }
+
+    fn log(&self, record: &log::Record<'_>) {
+        if !self.enabled(record.metadata()) {
+            return;
+        }
+        let now = super::std_msgs::Time::now();
+        if self.stderr {
+            eprintln!(
+                "[{}] [{}.{:09}] [{}]: {}",
+                record.level(),
+                now.sec,
+                now.nanosec,
+                self.logger_name,
+                record.args()
+            );
+        }
+        if !record.target().starts_with(env!("CARGO_CRATE_NAME")) {
+            return;
+        }
+        let level = match record.level() {
+            log::Level::Error => RosLevel::Error,
+            log::Level::Warn => RosLevel::Warn,
+            log::Level::Info => RosLevel::Info,
+            _ => RosLevel::Debug,
+        };
+        if let Ok(guard) = self.rosout.lock()
+            && let Some(handle) = guard.as_ref()
+        {
+            handle.rosout_raw(
+                ros2_client::builtin_interfaces::Time::new(now.sec, now.nanosec),
+                level,
+                &self.logger_name,
+                &record.args().to_string(),
+                record.file().unwrap_or(""),
+                record.module_path().unwrap_or(""),
+                record.line().unwrap_or(0),
+            );
+        }
+    }
+
+    fn flush(&self) {}
+}
+
+static LOGGER: std::sync::OnceLock<Logger> = std::sync::OnceLock::new();
+
+/// Routes `log` records to stderr and, once [`attach_rosout`] is called, to
+/// `/rosout` under the rcl logger name (`ns.node`).
+pub fn init_logging(setup: &NodeSetup) {
+    let level = match setup.log_level {
+        LogLevel::Debug => log::LevelFilter::Debug,
+        LogLevel::Info => log::LevelFilter::Info,
+        LogLevel::Warn => log::LevelFilter::Warn,
+        LogLevel::Error | LogLevel::Fatal => log::LevelFilter::Error,
+    };
+    let logger_name = setup
+        .fully_qualified_name()
+        .trim_start_matches('/')
+        .replace('/', ".");
+    let logger = LOGGER.get_or_init(|| Logger {
+        level,
+        stderr: setup.stdout_logs,
+        logger_name,
+        rosout: Mutex::new(None),
+    });
+    if log::set_logger(logger).is_ok() {
+        log::set_max_level(level.max(log::LevelFilter::Error));
+    }
+}
+
+/// Starts copying log records to the node's `/rosout` publisher.
+pub fn attach_rosout(node: &Node) {
+    if let Some(logger) = LOGGER.get()
+        && let Ok(mut guard) = logger.rosout.lock()
+    {
+        *guard = Some(node.logging_handle());
+    }
+}
+
+/// Resolves on SIGINT (Ctrl-C) or SIGTERM.
+pub async fn shutdown_signal() {
+    let term = async {
+        match tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()) {
+            Ok(mut s) => {
+                s.recv().await;
+            }
+            Err(e) => {
+                log::warn!("cannot watch SIGTERM: {e}");
+                std::future::pending::<()>().await;
+            }
+        }
+    };
+    tokio::select! {
+        r = tokio::signal::ctrl_c() => {
+            if let Err(e) = r {
+                log::warn!("cannot watch SIGINT: {e}");
+                std::future::pending::<()>().await;
+            }
+        }
+        () = term => {}
+    }
+}
+
+/// Help text shared by both nodes' `--help`.
+pub fn ros_args_help(node: &str, params: &[super::param_store::ParamSpec]) -> String {
+    let mut s = format!(
+        "usage: {node} [--ros-args [-r FROM:=TO] [-r __ns:=/NS] [-r __node:=NAME] \
+         [-p NAME:=VALUE] [--params-file FILE.yaml] [--log-level LEVEL] [--disable-rosout-logs]]\n\n\
+         Environment: ROS_DOMAIN_ID (0..232), ROS_AUTOMATIC_DISCOVERY_RANGE (SUBNET, LOCALHOST).\n\n\
+         Parameters:\n"
+    );
+    for p in params {
+        s.push_str(&format!(
+            "  {:<22} {}{} (default {:?})\n",
+            p.name,
+            p.description,
+            if p.read_only { " [start-up only]" } else { "" },
+            p.default
+        ));
+    }
+    s
+}

@@ -1,0 +1,75 @@
+//! Service helpers shared by the nodes.
+
+use std::{
+    cell::RefCell,
+    collections::HashSet,
+    rc::Rc,
+    time::{Duration, Instant},
+};
+
+use ros2_client::{Context, Gid, RmwRequestId};
+
+/// Holds a response back until the client's reply reader is discovered.
+///
+/// With the Enhanced service mapping, a Fast DDS (rclpy/rclcpp) client puts
+/// the GUID of its reply reader into each request. A fresh client may call
+/// as soon as it has discovered our request reader, before we have
+/// discovered its reply reader; a response written then goes to no one and
+/// the client waits forever. So before the first response to a client we
+/// wait, up to [`ReplyGate::MAX_WAIT`], until its reader is known. Clients
+/// seen once are remembered, so later calls pay nothing.
+#[derive(Clone)]
+pub struct ReplyGate {
+    context: Context,
+    ready: Rc<RefCell<HashSet<Gid>>>,
+}
+
+impl ReplyGate {
+    /// Longest wait for a client's reply reader before answering anyway.
+    pub const MAX_WAIT: Duration = Duration::from_secs(2);
+    /// Extra time after discovery, for the writer to add the new reader.
+    const SETTLE: Duration = Duration::from_millis(3);
+
+    /// A gate over the participant of `context`.
+    pub fn new(context: &Context) -> Self {
+        Self {
+            context: context.clone(),
+            ready: Rc::new(RefCell::new(HashSet::new())),
+        }
+    }
+
+    fn discovered(&self, reader: Gid) -> bool {
+        self.context
+            .domain_participant()
+            .discovered_readers()
+            .iter()
+            .any(|r| Gid::from(r.reader_proxy.remote_reader_guid) == reader)
+    }
+
+    /// Waits until the reply reader of the request `id` is discovered.
+    /// Returns how long it waited.
+    pub async fn wait(&self, id: RmwRequestId) -> Duration {
+        let reader = id.writer_gid;
+        if self.ready.borrow().contains(&reader) {
+            return Duration::ZERO;
+        }
+        let start = Instant::now();
+        let mut waited = false;
+        while !self.discovered(reader) {
+            if start.elapsed() >= Self::MAX_WAIT {
+                log::warn!(
+                    "reply reader {reader:?} not discovered after {:?}; answering anyway",
+                    Self::MAX_WAIT
+                );
+                return start.elapsed();
+            }
+            waited = true;
+            tokio::time::sleep(Duration::from_millis(1)).await;
+        }
+        if waited {
+            tokio::time::sleep(Self::SETTLE).await;
+        }
+        self.ready.borrow_mut().insert(reader);
+        start.elapsed()
+    }
+}
