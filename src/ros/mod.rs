@@ -6,6 +6,7 @@
 
 pub mod args;
 pub mod feasibility;
+pub mod gripper_sim;
 pub mod msgs;
 pub mod names;
 pub mod param_server;

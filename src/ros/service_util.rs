@@ -46,11 +46,21 @@ impl ReplyGate {
             .any(|r| Gid::from(r.reader_proxy.remote_reader_guid) == reader)
     }
 
+    /// Whether a GUID names a reader: RTPS entity kinds 0x04 and 0x07 (user
+    /// readers with and without key) in the last byte of the 16-byte GUID.
+    fn is_reader(gid: Gid) -> bool {
+        matches!(gid.to_bytes16()[15], 0x04 | 0x07)
+    }
+
     /// Waits until the reply reader of the request `id` is discovered.
     /// Returns how long it waited.
+    ///
+    /// Only clients that name their reply reader (Fast DDS, i.e. rclpy and
+    /// rclcpp) can be waited for; others (ros2-client names its request
+    /// writer) are answered at once.
     pub async fn wait(&self, id: RmwRequestId) -> Duration {
         let reader = id.writer_gid;
-        if self.ready.borrow().contains(&reader) {
+        if !Self::is_reader(reader) || self.ready.borrow().contains(&reader) {
             return Duration::ZERO;
         }
         let start = Instant::now();
