@@ -133,3 +133,42 @@ fn draw(path: &Path, plot: &LearningCurvePlot<'_>) -> Result<(), String> {
     root.present().map_err(err)?;
     Ok(())
 }
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn plot<'a>(error: &'a [(f64, f64)], store: &'a [(f64, f64)]) -> LearningCurvePlot<'a> {
+        LearningCurvePlot {
+            title: "test curve",
+            error,
+            store_size: store,
+            fault_at: Some(2.0),
+            fault_label: "fault",
+        }
+    }
+
+    #[test]
+    fn draws_a_png() {
+        let dir = tempfile::tempdir().unwrap();
+        let path = dir.path().join("curve.png");
+        let error = [(0.0, 0.8), (1.0, 0.1), (2.0, 0.6), (3.0, 0.05)];
+        let store = [(0.0, 0.0), (1.0, 10.0), (2.0, 12.0), (3.0, 11.0)];
+        draw_learning_curve(&path, &plot(&error, &store)).unwrap();
+        assert_eq!(&std::fs::read(&path).unwrap()[1..4], b"PNG");
+        // Without a store-size axis too.
+        draw_learning_curve(&path, &plot(&error, &[])).unwrap();
+    }
+
+    #[test]
+    fn rejects_bad_data() {
+        let path = Path::new("unused.png");
+        assert!(matches!(
+            draw_learning_curve(path, &plot(&[], &[])),
+            Err(PlotError::InvalidData { .. })
+        ));
+        let err = draw_learning_curve(path, &plot(&[(0.0, f64::NAN)], &[])).unwrap_err();
+        assert!(err.to_string().contains("NaN"), "{err}");
+        assert!(!path.exists());
+    }
+}

@@ -44,6 +44,9 @@ pub struct SelectivityMapPlot<'a> {
     pub y_name: &'a str,
     /// Predicted feasibility (white where true, grey where false).
     pub predicted: &'a Grid,
+    /// Legend entries of the white and the grey fill, e.g. `["predicted
+    /// feasible", "predicted infeasible"]`.
+    pub fill_labels: [&'a str; 2],
     /// Ground truth; its true/false boundary is drawn as a line. Must cover
     /// the same box as `predicted`.
     pub truth: &'a Grid,
@@ -124,12 +127,12 @@ fn draw(path: &Path, plot: &SelectivityMapPlot<'_>) -> Result<(), String> {
     chart
         .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
         .map_err(err)?
-        .label("predicted feasible")
+        .label(plot.fill_labels[0])
         .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], BLACK.stroke_width(1)));
     chart
         .draw_series(std::iter::empty::<Rectangle<(f64, f64)>>())
         .map_err(err)?
-        .label("predicted infeasible")
+        .label(plot.fill_labels[1])
         .legend(|(x, y)| Rectangle::new([(x, y - 6), (x + 16, y + 6)], INFEASIBLE.filled()));
 
     chart
@@ -201,28 +204,31 @@ fn draw(path: &Path, plot: &SelectivityMapPlot<'_>) -> Result<(), String> {
         let (x, y) = to_mm(p);
         x_mm.contains(&x) && y_mm.contains(&y)
     };
-    chart
-        .draw_series(
-            plot.exemplars
-                .iter()
-                .filter(inside)
-                .filter(|p| !p.success)
-                .map(|p| Circle::new(to_mm(p), 3, FAILURE.stroke_width(1))),
-        )
-        .map_err(err)?
-        .label("stored failure")
-        .legend(|(x, y)| Circle::new((x + 8, y), 3, FAILURE.stroke_width(1)));
-    chart
-        .draw_series(
-            plot.exemplars
-                .iter()
-                .filter(inside)
-                .filter(|p| p.success)
-                .map(|p| Circle::new(to_mm(p), 2, BLACK.filled())),
-        )
-        .map_err(err)?
-        .label("stored success")
-        .legend(|(x, y)| Circle::new((x + 8, y), 2, BLACK.filled()));
+    // Legend entries for exemplars only when there are any (true maps have none).
+    if !plot.exemplars.is_empty() {
+        chart
+            .draw_series(
+                plot.exemplars
+                    .iter()
+                    .filter(inside)
+                    .filter(|p| !p.success)
+                    .map(|p| Circle::new(to_mm(p), 3, FAILURE.stroke_width(1))),
+            )
+            .map_err(err)?
+            .label("stored failure")
+            .legend(|(x, y)| Circle::new((x + 8, y), 3, FAILURE.stroke_width(1)));
+        chart
+            .draw_series(
+                plot.exemplars
+                    .iter()
+                    .filter(inside)
+                    .filter(|p| p.success)
+                    .map(|p| Circle::new(to_mm(p), 2, BLACK.filled())),
+            )
+            .map_err(err)?
+            .label("stored success")
+            .legend(|(x, y)| Circle::new((x + 8, y), 2, BLACK.filled()));
+    }
 
     chart
         .configure_series_labels()
@@ -290,6 +296,7 @@ mod tests {
             x_name: "a_x",
             y_name: "a_y",
             predicted: &pred,
+            fill_labels: ["predicted feasible", "predicted infeasible"],
             truth: &truth,
             exemplars: &points,
             ordered: true,

@@ -7,7 +7,9 @@
 //!
 //! - `learning_curve.csv` (`trial,error,store_size`) and `learning_curve.png`
 //!   (fig. 12);
-//! - `selectivity_trial_<N>.png` for each snapshot trial (figs. 10, 11);
+//! - `selectivity_trial_<N>.png`, the learned map after each snapshot trial
+//!   (fig. 11), and `true_map_healthy.png` / `true_map_jammed.png`, the
+//!   concepts before and after the fault (fig. 10);
 //! - `stream.csv` (`a_x,a_y,success`, meters) and `queries.csv` (`a_x,a_y`), so
 //!   `darling replay --stream stream.csv --queries queries.csv` re-learns the
 //!   very same trials.
@@ -19,7 +21,9 @@ use std::path::{Path, PathBuf};
 use std::time::Instant;
 
 use anyhow::{Context, bail};
-use darling_grasp::gripper::{CurvePoint, FingerState, JamExperiment, JamExperimentConfig, Trial};
+use darling_grasp::gripper::{
+    CurvePoint, FingerState, JamExperiment, JamExperimentConfig, SuperquadricObject, Trial,
+};
 use darling_grasp::plot::{
     Grid, LearningCurvePlot, MapPoint, SelectivityMapPlot, draw_learning_curve, draw_selectivity_map,
 };
@@ -114,12 +118,22 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     progress.finish_and_clear();
     stream.finish()?;
 
+    let mut true_maps = vec![(FingerState::Healthy, "true_map_healthy.png")];
+    if jam_at.is_some() {
+        true_maps.push((FingerState::Jammed, "true_map_jammed.png"));
+    }
+    for (fingers, name) in true_maps {
+        let path = args.out.join(name);
+        draw_true_map(&path, experiment.config(), fingers)?;
+        maps.push(path);
+    }
+
     let curve_csv = args.out.join("learning_curve.csv");
     write_curve(&curve_csv, &curve)?;
     let curve_png = args.out.join("learning_curve.png");
     draw_curve(&curve_png, &curve, jam_at, args)?;
 
-    summarise(&curve, jam_at, &experiment);
+    summarise(&curve, jam_at, experiment.learner().len());
     println!("wrote {} and {}", curve_csv.display(), curve_png.display());
     for m in &maps {
         println!("wrote {}", m.display());
@@ -227,16 +241,8 @@ fn draw_map(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
         anyhow::Ok(learner.predict(&[x, y])?.feasible)
     })?;
     let map = experiment.config().map;
-    let gripper = experiment.config().gripper;
     let fingers = experiment.current_fingers();
-    // The truth of a z-approach map depends only on (a_x, a_y); a_z is set to
-    // the largest extent so that the point is a valid object wherever a_x <= a_y.
-    // Below the diagonal (no objects there; the plot pales it out) the point is
-    // moved up onto it, so no spurious boundary is traced there.
-    let truth = Grid::sample(TRUTH_CELLS, TRUTH_CELLS, MAP_RANGE_M, MAP_RANGE_M, |x, y| {
-        darling_grasp::gripper::SuperquadricObject::new(x, x.max(y), MAP_RANGE_M.end)
-            .is_ok_and(|o| gripper.feasible(&o, map.orientation, map.approach, fingers))
-    })?;
+    let truth = truth_grid(experiment.config(), fingers)?;
     let exemplars: Vec<MapPoint> = learner
         .exemplars()
         .map(|e| MapPoint {
@@ -245,10 +251,7 @@ fn draw_map(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
             success: e.success,
         })
         .collect();
-    let state = match fingers {
-        FingerState::Healthy => "healthy fingers",
-        FingerState::Jammed => "finger jammed",
-    };
+    let state = state_name(fingers);
     let [x_name, y_name] = map.attribute_names();
     let title = format!(
         "{} / {} approach, after trial {} ({state}, {} stored)",
@@ -264,8 +267,63 @@ fn draw_map(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
             x_name,
             y_name,
             predicted: &predicted,
+            fill_labels: ["predicted feasible", "predicted infeasible"],
             truth: &truth,
             exemplars: &exemplars,
+            ordered: true,
+        },
+    )?;
+    Ok(())
+}
+
+/// The ground truth of the experiment's map in `fingers`, on the map's grid.
+fn truth_grid(config: &JamExperimentConfig, fingers: FingerState) -> anyhow::Result<Grid> {
+    let map = config.map;
+    let gripper = config.gripper;
+    // The truth of a z-approach map depends only on (a_x, a_y); a_z is set to
+    // the largest extent so that the point is a valid object wherever a_x <= a_y.
+    // Below the diagonal (no objects there; the plot pales it out) the point is
+    // moved up onto it, so no spurious boundary is traced there.
+    Ok(Grid::sample(
+        TRUTH_CELLS,
+        TRUTH_CELLS,
+        MAP_RANGE_M,
+        MAP_RANGE_M,
+        |x, y| {
+            SuperquadricObject::new(x, x.max(y), MAP_RANGE_M.end)
+                .is_ok_and(|o| gripper.feasible(&o, map.orientation, map.approach, fingers))
+        },
+    )?)
+}
+
+fn state_name(fingers: FingerState) -> &'static str {
+    match fingers {
+        FingerState::Healthy => "healthy fingers",
+        FingerState::Jammed => "finger jammed",
+    }
+}
+
+/// Draws the true map of one finger state (fig. 10).
+fn draw_true_map(path: &Path, config: &JamExperimentConfig, fingers: FingerState) -> anyhow::Result<()> {
+    let truth = truth_grid(config, fingers)?;
+    let map = config.map;
+    let [x_name, y_name] = map.attribute_names();
+    let title = format!(
+        "True {} / {} approach selectivity map ({})",
+        map.orientation,
+        map.approach,
+        state_name(fingers)
+    );
+    draw_selectivity_map(
+        path,
+        &SelectivityMapPlot {
+            title: &title,
+            x_name,
+            y_name,
+            predicted: &truth,
+            fill_labels: ["feasible", "infeasible"],
+            truth: &truth,
+            exemplars: &[],
             ordered: true,
         },
     )?;
@@ -303,37 +361,30 @@ fn draw_curve(
 }
 
 /// Prints the numbers a reader checks against fig. 12.
-fn summarise(curve: &[CurvePoint], jam_at: Option<usize>, experiment: &JamExperiment) {
-    let last = curve.last().copied();
-    match jam_at {
-        Some(j) => {
-            let before = curve.iter().rev().find(|p| p.trial <= j);
-            let peak = curve
-                .iter()
-                .filter(|p| p.trial > j)
-                .max_by(|a, b| a.error.total_cmp(&b.error));
-            if let (Some(b), Some(p), Some(l)) = (before, peak, last) {
-                println!(
-                    "error {:.3} at trial {} (before the jam), peak {:.3} at trial {}, {:.3} at trial {}; {} exemplars stored",
-                    b.error,
-                    b.trial,
-                    p.error,
-                    p.trial,
-                    l.error,
-                    l.trial,
-                    experiment.learner().len()
-                );
-            }
-        }
-        None => {
-            if let Some(l) = last {
-                println!(
-                    "error {:.3} at trial {}; {} exemplars stored",
-                    l.error,
-                    l.trial,
-                    experiment.learner().len()
-                );
-            }
+fn summarise(curve: &[CurvePoint], jam_at: Option<usize>, stored: usize) {
+    let Some(last) = curve.last() else {
+        return;
+    };
+    let mut parts = Vec::new();
+    let before = jam_at
+        .filter(|&j| j > 0)
+        .and_then(|j| curve.iter().rev().find(|p| p.trial <= j));
+    if let Some(b) = before {
+        parts.push(format!(
+            "error {:.3} at trial {} (last before the jam)",
+            b.error, b.trial
+        ));
+    }
+    if let Some(j) = jam_at {
+        // The first of equal maxima: when the error jumped.
+        let peak = curve
+            .iter()
+            .filter(|p| p.trial > j)
+            .reduce(|a, b| if b.error > a.error { b } else { a });
+        if let Some(p) = peak {
+            parts.push(format!("peak {:.3} at trial {} after it", p.error, p.trial));
         }
     }
+    parts.push(format!("{:.3} at trial {} (end)", last.error, last.trial));
+    println!("{}; {stored} exemplars stored", parts.join(", "));
 }
