@@ -32,10 +32,13 @@ fn main() -> ExitCode {
         }
     };
     runtime::init_logging(&setup);
-    if let Err(e) = node::startup_params(&setup) {
-        eprintln!("{}: {e:#}", node::NODE_NAME);
-        return ExitCode::from(2);
-    }
+    let store = match node::startup_params(&setup) {
+        Ok(store) => store,
+        Err(e) => {
+            eprintln!("{}: {e:#}", node::NODE_NAME);
+            return ExitCode::from(2);
+        }
+    };
     let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
         Ok(rt) => rt,
         Err(e) => {
@@ -44,7 +47,7 @@ fn main() -> ExitCode {
         }
     };
     let local = tokio::task::LocalSet::new();
-    match local.block_on(&rt, node::run(setup)) {
+    match local.block_on(&rt, node::run(setup, store)) {
         Ok(_) => ExitCode::SUCCESS,
         Err(e) => {
             eprintln!("{}: {e:#}", node::NODE_NAME);

@@ -41,6 +41,12 @@ pub const NODE_NAME: &str = "feasibility_node";
 pub fn startup_params(setup: &NodeSetup) -> anyhow::Result<ParamStore> {
     let mut store = ParamStore::new(params::specs());
     for (name, value) in &setup.parameters {
+        // As rclcpp: overrides for parameters this node does not declare (for
+        // example from a `/**` section meant for another node) are ignored.
+        if store.spec(name).is_none() {
+            log::warn!("ignoring parameter '{name}': not declared by this node");
+            continue;
+        }
         let checked = store
             .check(name, value, true)
             .map_err(|e| anyhow!("start-up parameter: {e}"))?;
@@ -113,8 +119,7 @@ impl Shared {
 }
 
 /// Runs the node until SIGINT/SIGTERM. Call inside a `LocalSet`.
-pub async fn run(setup: NodeSetup) -> anyhow::Result<()> {
-    let store = startup_params(&setup)?;
+pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     let learner_params = params::learner_params(&store, &[]).map_err(|e| anyhow!(e))?;
     let context = runtime::create_context(&setup)?;
     let mut node = runtime::create_node(&context, &setup)?;

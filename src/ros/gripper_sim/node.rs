@@ -36,6 +36,12 @@ const CALL_TIMEOUT: Duration = Duration::from_secs(1);
 pub fn startup_params(setup: &NodeSetup) -> anyhow::Result<ParamStore> {
     let mut store = ParamStore::new(params::specs());
     for (name, value) in &setup.parameters {
+        // As rclcpp: overrides for parameters this node does not declare (for
+        // example from a `/**` section meant for another node) are ignored.
+        if store.spec(name).is_none() {
+            log::warn!("ignoring parameter '{name}': not declared by this node");
+            continue;
+        }
         let checked = store
             .check(name, value, true)
             .map_err(|e| anyhow!("start-up parameter: {e}"))?;
@@ -106,8 +112,7 @@ async fn measure(
 }
 
 /// Runs the node until SIGINT/SIGTERM or `max_trials`. Call inside a `LocalSet`.
-pub async fn run(setup: NodeSetup) -> anyhow::Result<Vec<ErrorPoint>> {
-    let store = startup_params(&setup)?;
+pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<ErrorPoint>> {
     let urdf = PathBuf::from(store.string("urdf_path").unwrap_or_default());
     let gripper = load_gripper(&urdf)?;
     log::info!(
