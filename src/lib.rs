@@ -6,3 +6,5 @@ pub mod gripper;
 pub mod io;
 pub mod plot;
 pub mod ros;
+#[cfg(feature = "test-utils")]
+pub mod test_utils;

@@ -1,0 +1,69 @@
+//! One prediction on a built tree: [`Learner::predict`] (what `darling
+//! replay` and the ROS service call, input check included),
+//! [`DarlingTree::predict`], and the boxed [`NaiveTree`] descent.
+//!
+//! Trees are built over the first N trials of the paper's gripper stream;
+//! queries are (a_x, a_y) of fresh objects from the same distribution,
+//! cycled so that consecutive calls land in different regions.
+
+use std::hint::black_box;
+use std::time::Duration;
+
+use criterion::{Criterion, Throughput, criterion_group, criterion_main};
+use darling_grasp::core::{DarlingTree, Learner, LearnerValidParams};
+use darling_grasp::test_utils::{NaiveTree, gripper_queries, gripper_stream};
+
+const SIZES: [usize; 3] = [1_000, 10_000, 100_000];
+const QUERIES: usize = 4096;
+
+fn predict(c: &mut Criterion) {
+    let params = LearnerValidParams::default();
+    let stream = gripper_stream(SIZES[SIZES.len() - 1], None, 13);
+    let queries = gripper_queries(QUERIES, 13);
+    for n in SIZES {
+        let set = stream.training_set(n);
+        let tree = DarlingTree::build(&set, &params);
+        let naive = NaiveTree::build(&set, &params);
+        let mut learner = Learner::new(2, params.clone()).expect("two attributes");
+        learner.install_tree(tree.clone());
+
+        let mut group = c.benchmark_group(format!("predict/{n}"));
+        group.throughput(Throughput::Elements(1));
+        let mut i = 0;
+        group.bench_function("learner", |b| {
+            b.iter(|| {
+                i = (i + 1) % QUERIES;
+                learner
+                    .predict(black_box(queries.location(i)))
+                    .expect("valid query")
+                    .feasible
+            })
+        });
+        group.bench_function("tree", |b| {
+            b.iter(|| {
+                i = (i + 1) % QUERIES;
+                tree.predict(black_box(queries.location(i)))
+                    .expect("valid query")
+                    .feasible
+            })
+        });
+        group.bench_function("naive", |b| {
+            b.iter(|| {
+                i = (i + 1) % QUERIES;
+                naive.predict(black_box(queries.location(i))).label.feasible
+            })
+        });
+        group.finish();
+    }
+}
+
+criterion_group! {
+    name = benches;
+    config = Criterion::default()
+        .without_plots()
+        .warm_up_time(Duration::from_millis(500))
+        .measurement_time(Duration::from_secs(2))
+        .sample_size(30);
+    targets = predict
+}
+criterion_main!(benches);

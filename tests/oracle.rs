@@ -1,0 +1,333 @@
+//! The optimised store and tree against the naive reference implementations
+//! of `darling_grasp::test_utils`, on seeded data.
+//!
+//! After every observation the optimised [`ExemplarStore`] must hold exactly
+//! the exemplars of [`NaiveStore`] — same ids, outcomes, locations and weights
+//! to the bit — and report the same decays and deletions. Every few
+//! observations both trees are built over the two stores and must have the
+//! same regions with the same labels, and give the same prediction at random
+//! queries and at every stored point (where ties with split thresholds and
+//! midpoints happen). The data cover k = 1..6 and the cases where a fast path
+//! most easily parts from the specification: uniform points, dense clusters,
+//! points on a coarse grid (many coincide, many share the coordinate a split
+//! lands on), and a set where every point is identical.
+
+use darling_grasp::core::{DarlingTree, ExemplarStore, LearnerParams, LearnerValidParams, TrainingSet};
+use darling_grasp::test_utils::{
+    NaiveStore, NaiveTree, Sample, gaussian_mixture, grid_points, gripper_queries, gripper_stream,
+    uniform_points,
+};
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+/// One oracle case: a stream, the parameters, and how often to compare trees.
+struct Case {
+    name: String,
+    stream: Sample,
+    params: LearnerValidParams,
+    tree_every: usize,
+}
+
+/// Random but valid parameters, leaning towards the values that stress the
+/// code: large β (big neighbourhoods), θ near 1 (deletions every step),
+/// tiny bins (deep k-D trees), few split dimensions for k > 2.
+fn random_params(rng: &mut ChaCha8Rng, dims: usize) -> LearnerValidParams {
+    let pick = |rng: &mut ChaCha8Rng, options: &[f64]| options[rng.random_range(0..options.len())];
+    let p_min = pick(rng, &[0.5, 0.6, 0.8]);
+    LearnerParams::default()
+        .alpha(pick(rng, &[0.05, 0.5, 0.9]))
+        .p_min(p_min)
+        .p_max(pick(rng, &[0.2, 0.4, 0.5]).min(p_min))
+        .tau(pick(rng, &[0.5, 0.8, 0.95, 1.0]))
+        .beta(pick(rng, &[0.01, 0.05, 0.2, 1.0]))
+        .theta(pick(rng, &[0.3, 0.5, 0.9, 1.0]))
+        .bin_size([1, 2, 3, 5, 10][rng.random_range(0..5)])
+        .max_depth([0, 1, 3, 6][rng.random_range(0..4)])
+        .max_split_dims(rng.random_range(1..=dims.clamp(1, 4)))
+        .check()
+        .expect("valid by construction")
+}
+
+/// The cases over `dims` attributes: each data kind under the paper's
+/// defaults and under one random parameter set.
+fn cases(dims: usize) -> Vec<Case> {
+    let mut rng = ChaCha8Rng::seed_from_u64(20_261_213 + dims as u64);
+    let n = 400;
+    let streams = [
+        ("uniform", uniform_points(n, dims, 0.1, rng.random())),
+        ("clustered", gaussian_mixture(n, dims, 3, 0.02, 0.1, rng.random())),
+        ("grid", grid_points(n, dims, 4, 0.5, rng.random())),
+        ("identical", grid_points(n / 2, dims, 1, 0.7, rng.random())),
+    ];
+    let mut cases = Vec::new();
+    for (kind, stream) in streams {
+        for variant in 0..2 {
+            let params = if variant == 0 {
+                LearnerValidParams::default()
+            } else {
+                random_params(&mut rng, dims)
+            };
+            cases.push(Case {
+                name: format!("{kind} k={dims} variant {variant} {params:?}"),
+                stream: stream.clone(),
+                params,
+                tree_every: 50,
+            });
+        }
+    }
+    cases
+}
+
+macro_rules! oracle_tests {
+    ($($name:ident: $dims:expr,)*) => {$(
+        #[test]
+        fn $name() {
+            for case in cases($dims) {
+                run_case(&case);
+            }
+        }
+    )*};
+}
+
+oracle_tests! {
+    store_and_tree_equal_naive_k1: 1,
+    store_and_tree_equal_naive_k2: 2,
+    store_and_tree_equal_naive_k3: 3,
+    store_and_tree_equal_naive_k4: 4,
+    store_and_tree_equal_naive_k5: 5,
+    store_and_tree_equal_naive_k6: 6,
+}
+
+#[test]
+fn store_and_tree_equal_naive_on_the_gripper_stream() {
+    run_case(&Case {
+        name: "gripper stream with jam".into(),
+        stream: gripper_stream(1500, Some(750), 7),
+        params: LearnerValidParams::default(),
+        tree_every: 100,
+    });
+}
+
+fn run_case(case: &Case) {
+    let dims = case.stream.dims;
+    let mut ours = ExemplarStore::new(dims);
+    let mut naive = NaiveStore::new(dims);
+    let mut rng = ChaCha8Rng::seed_from_u64(case.stream.len() as u64);
+    for i in 0..case.stream.len() {
+        let (p, s) = (case.stream.location(i), case.stream.successes[i]);
+        let got = ours.observe(p, s, &case.params).expect("valid point");
+        let want = naive.observe(p, s, &case.params);
+        assert_eq!(got, want, "{}: observation {i}", case.name);
+        assert_same_store(&ours, &naive, &case.name, i);
+        if (i + 1) % case.tree_every == 0 || i + 1 == case.stream.len() {
+            let queries = random_queries(&mut rng, &case.stream, 100);
+            assert_same_tree(
+                &ours.training_set(),
+                &naive.training_set(),
+                &case.params,
+                &queries,
+                &format!("{} after {} observations", case.name, i + 1),
+            );
+        }
+    }
+}
+
+fn assert_same_store(ours: &ExemplarStore, naive: &NaiveStore, name: &str, step: usize) {
+    assert_eq!(ours.len(), naive.len(), "{name}: size after observation {step}");
+    let mut got: Vec<_> = ours.iter().collect();
+    got.sort_by_key(|e| e.id);
+    for (g, w) in got.iter().zip(naive.exemplars()) {
+        assert!(
+            g.id == w.id
+                && g.success == w.success
+                && g.weight.to_bits() == w.weight.to_bits()
+                && g.location == w.location.as_slice(),
+            "{name}: after observation {step}: {g:?} != {w:?}"
+        );
+    }
+}
+
+/// Queries uniform in the stream's bounding box widened by a quarter on each
+/// side (so some fall outside the root box), plus every point of the stream
+/// itself (which land exactly on thresholds and midpoints).
+fn random_queries(rng: &mut ChaCha8Rng, stream: &Sample, n: usize) -> Vec<Vec<f64>> {
+    let dims = stream.dims;
+    let mut lo = vec![f64::INFINITY; dims];
+    let mut hi = vec![f64::NEG_INFINITY; dims];
+    for i in 0..stream.len() {
+        for (d, &v) in stream.location(i).iter().enumerate() {
+            lo[d] = lo[d].min(v);
+            hi[d] = hi[d].max(v);
+        }
+    }
+    let mut queries: Vec<Vec<f64>> = (0..n)
+        .map(|_| {
+            (0..dims)
+                .map(|d| {
+                    let pad = (hi[d] - lo[d]).max(1e-3) / 4.0;
+                    rng.random_range(lo[d] - pad..hi[d] + pad)
+                })
+                .collect()
+        })
+        .collect();
+    queries.extend((0..stream.len()).map(|i| stream.location(i).to_vec()));
+    queries
+}
+
+fn assert_same_tree(
+    ours: &TrainingSet,
+    naive: &TrainingSet,
+    params: &LearnerValidParams,
+    queries: &[Vec<f64>],
+    name: &str,
+) {
+    let tree = DarlingTree::build(ours, params);
+    let reference = NaiveTree::build(naive, params);
+    type Leaf = (Vec<u64>, Vec<u64>, bool, u32, u32, Option<(u64, u64)>);
+    let bits = |v: &[f64]| v.iter().map(|x| x.to_bits()).collect::<Vec<_>>();
+    let mut got: Vec<Leaf> = tree
+        .leaves()
+        .map(|l| {
+            let i = l.label.interval.map(|i| (i.lower.to_bits(), i.upper.to_bits()));
+            (
+                bits(l.region.lower),
+                bits(l.region.upper),
+                l.label.feasible,
+                l.label.successes,
+                l.label.support,
+                i,
+            )
+        })
+        .collect();
+    let mut want: Vec<Leaf> = reference
+        .leaves()
+        .iter()
+        .map(|l| {
+            let i = l.label.interval.map(|i| (i.lower.to_bits(), i.upper.to_bits()));
+            (
+                bits(l.lower),
+                bits(l.upper),
+                l.label.feasible,
+                l.label.successes,
+                l.label.support,
+                i,
+            )
+        })
+        .collect();
+    got.sort();
+    want.sort();
+    assert_eq!(got, want, "{name}: regions and labels");
+    for q in queries {
+        let p = tree.predict(q).expect("valid query");
+        let r = reference.predict(q);
+        let region = p.region.expect("a built tree always has a region");
+        assert_eq!(
+            (
+                p.feasible,
+                p.interval,
+                p.support,
+                p.successes,
+                region.lower,
+                region.upper
+            ),
+            (
+                r.label.feasible,
+                r.label.interval,
+                r.label.support,
+                r.label.successes,
+                r.lower,
+                r.upper
+            ),
+            "{name}: prediction at {q:?}"
+        );
+    }
+}
+
+#[test]
+fn empty_and_single_point_trees_agree() {
+    let params = LearnerValidParams::default();
+    for dims in 1..=6 {
+        let mut set = TrainingSet::new(dims);
+        let queries = vec![vec![0.0; dims], vec![-1.0; dims], vec![1.0; dims]];
+        assert_same_tree(&set, &set, &params, &queries, &format!("empty k={dims}"));
+        set.push(&vec![0.5; dims], true).unwrap();
+        assert_same_tree(&set, &set, &params, &queries, &format!("single k={dims}"));
+    }
+}
+
+#[test]
+fn gripper_queries_agree_on_a_large_gripper_tree() {
+    let params = LearnerValidParams::default();
+    let set = gripper_stream(20_000, None, 3).training_set(usize::MAX);
+    let queries: Vec<Vec<f64>> = {
+        let q = gripper_queries(2000, 3);
+        (0..q.len()).map(|i| q.location(i).to_vec()).collect()
+    };
+    assert_same_tree(&set, &set, &params, &queries, "gripper 20,000");
+}
+
+/// The reference itself, on cases small enough to work out by hand.
+mod reference {
+    use super::*;
+
+    fn one_dim(values: &[f64], bin_size: usize) -> Vec<(f64, f64)> {
+        let params = LearnerParams::default()
+            .bin_size(bin_size)
+            .max_depth(0)
+            .check()
+            .unwrap();
+        let mut set = TrainingSet::new(1);
+        for &v in values {
+            set.push(&[v], true).unwrap();
+        }
+        let tree = NaiveTree::build(&set, &params);
+        let mut boxes: Vec<(f64, f64)> = tree.leaves().iter().map(|l| (l.lower[0], l.upper[0])).collect();
+        boxes.sort_by(|a, b| a.0.total_cmp(&b.0));
+        boxes
+    }
+
+    #[test]
+    fn median_threshold_is_midway_between_the_middle_values() {
+        assert_eq!(one_dim(&[3.0, 0.0, 2.0, 1.0], 2), vec![(0.0, 1.5), (1.5, 3.0)]);
+        // Odd count: the left half gets ⌊n/2⌋.
+        assert_eq!(
+            one_dim(&[0.0, 1.0, 2.0, 3.0, 4.0], 2),
+            vec![(0.0, 1.5), (1.5, 4.0)]
+        );
+    }
+
+    #[test]
+    fn tied_median_splits_next_to_the_run_on_the_balanced_side() {
+        // Sorted 0 1 1 1 1 2, half = 3: below the run leaves 1 left, above it
+        // 5; |3 − 1| = |5 − 3|, so the tie goes below.
+        assert_eq!(
+            one_dim(&[1.0, 0.0, 1.0, 2.0, 1.0, 1.0], 3),
+            vec![(0.0, 0.5), (0.5, 2.0)]
+        );
+        // Sorted 0 1 1 1 1 1 1 2 2 2, half = 5: below leaves 1, above 7.
+        assert_eq!(
+            one_dim(&[0.0, 1.0, 1.0, 1.0, 1.0, 1.0, 1.0, 2.0, 2.0, 2.0], 5),
+            vec![(0.0, 1.5), (1.5, 2.0)]
+        );
+    }
+
+    #[test]
+    fn coincident_points_make_one_leaf() {
+        assert_eq!(one_dim(&[2.0; 50], 1), vec![(2.0, 2.0)]);
+    }
+
+    #[test]
+    fn brute_force_neighbours_break_ties_older_first() {
+        let params = LearnerParams::default().beta(1.0).check().unwrap();
+        let mut store = NaiveStore::new(1);
+        for v in [1.0, -1.0, 1.0, 0.0] {
+            store.observe(&[v], true, &params);
+        }
+        let ids: Vec<u64> = store
+            .nearest(&[0.0], 4)
+            .iter()
+            .map(|&(_, i)| store.exemplars()[i].id)
+            .collect();
+        assert_eq!(ids, vec![3, 0, 1, 2]);
+    }
+}
