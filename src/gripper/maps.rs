@@ -6,6 +6,7 @@
 
 use crate::core::SelectionMapSpec;
 
+use super::error::GripperError;
 use super::object::SuperquadricObject;
 use super::pose::{Approach, Axis, Orientation};
 
@@ -48,6 +49,21 @@ impl SelectionMapDef {
             approach: self.approach.name().to_owned(),
             attributes: self.attribute_names().map(str::to_owned).to_vec(),
         }
+    }
+
+    /// A representative object with the given attribute values (meters, in
+    /// attribute order, so `values_m[0] <= values_m[1]`), for plotting the true
+    /// map. The extent along the approach axis never changes the outcome, so it
+    /// is set equal to its neighbouring extent, which keeps a_x <= a_y <= a_z.
+    pub fn object_at(&self, values_m: [f64; 2]) -> Result<SuperquadricObject, GripperError> {
+        let mut e = [0.0; 3];
+        e[self.attributes[0].index()] = values_m[0];
+        e[self.attributes[1].index()] = values_m[1];
+        e[self.approach.axis().index()] = match self.approach.axis() {
+            Axis::X | Axis::Y => values_m[0],
+            Axis::Z => values_m[1],
+        };
+        SuperquadricObject::new(e[0], e[1], e[2])
     }
 
     /// The object's attribute values for this map, in meters.
@@ -94,6 +110,32 @@ mod tests {
         );
         let o = SuperquadricObject::new(0.01, 0.02, 0.03).unwrap();
         assert_eq!(zz.attributes_of(&o), [0.01, 0.02]);
+    }
+
+    #[test]
+    fn object_at_round_trips_and_keeps_the_truth() {
+        use super::super::{FingerState, ParallelJawGripper};
+        let g = ParallelJawGripper::paper();
+        for def in selection_maps() {
+            let o = def.object_at([0.02, 0.03]).unwrap();
+            assert_eq!(def.attributes_of(&o), [0.02, 0.03], "{def:?}");
+            // Any other valid object with the same attributes has the same truth.
+            let other = SuperquadricObject::from_unsorted(match def.approach {
+                Approach::X => [0.001, 0.02, 0.03],
+                Approach::Y => [0.02, 0.025, 0.03],
+                Approach::Z => [0.02, 0.03, 0.08],
+            })
+            .unwrap();
+            assert_eq!(def.attributes_of(&other), [0.02, 0.03]);
+            for f in [FingerState::Healthy, FingerState::Jammed] {
+                assert_eq!(
+                    g.feasible(&o, def.orientation, def.approach, f),
+                    g.feasible(&other, def.orientation, def.approach, f),
+                    "{def:?}"
+                );
+            }
+            assert!(def.object_at([0.03, 0.02]).is_err());
+        }
     }
 
     #[test]

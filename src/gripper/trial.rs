@@ -64,6 +64,14 @@ impl GraspSimulator {
         self.p_flip
     }
 
+    /// Changes the label-noise probability (in [0, 1]) without restarting the
+    /// random stream, so a run that changes its noise level part way stays
+    /// reproducible from its seed.
+    pub fn set_p_flip(&mut self, p_flip: f64) -> Result<(), GripperError> {
+        self.p_flip = probability("p_flip", p_flip)?;
+        Ok(())
+    }
+
     /// Draws a fresh object.
     pub fn sample_object(&mut self) -> SuperquadricObject {
         self.objects.sample(&mut self.rng)
@@ -165,6 +173,23 @@ mod tests {
         let rate = trials.iter().filter(|t| t.success).count() as f64 / n as f64;
         let expected = 1.0 - (1.0f64 - 33.0 / 75.0).powi(3);
         assert!((rate - expected).abs() < 0.01, "{rate} vs {expected}");
+    }
+
+    #[test]
+    fn set_p_flip_keeps_the_stream() {
+        let mut a = sim(0.0, 11);
+        let mut b = sim(0.0, 11);
+        run(&mut a, 50);
+        run(&mut b, 50);
+        b.set_p_flip(0.5).unwrap();
+        assert_eq!(b.p_flip(), 0.5);
+        let (ta, tb) = (run(&mut a, 100), run(&mut b, 100));
+        for (x, y) in ta.iter().zip(&tb) {
+            assert_eq!((x.object, x.feasible), (y.object, y.feasible));
+        }
+        assert!(ta.iter().zip(&tb).any(|(x, y)| x.success != y.success));
+        assert!(b.set_p_flip(-1.0).is_err());
+        assert_eq!(b.p_flip(), 0.5);
     }
 
     #[test]

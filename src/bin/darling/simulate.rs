@@ -1,8 +1,8 @@
 //! `darling simulate`: the paper's §3.1 experiment, written out as CSVs and
 //! figures.
 //!
-//! The z-up / z-approach selection map is learned from a seeded stream of
-//! grasp trials; after `--jam-at` trials one finger jams, and the learner must
+//! The z-up / z-approach selection map (or the one named by `--orientation`
+//! and `--approach`) is learned from a seeded stream of grasp trials; after `--jam-at` trials one finger jams, and the learner must
 //! forget what it knew. Outputs, all in `--out`:
 //!
 //! - `learning_curve.csv` (`trial,error,store_size`) and `learning_curve.png`
@@ -10,7 +10,8 @@
 //! - `selectivity_trial_<N>.png`, the learned map after each snapshot trial
 //!   (fig. 11), and `true_map_healthy.png` / `true_map_jammed.png`, the
 //!   concepts before and after the fault (fig. 10);
-//! - `stream.csv` (`a_x,a_y,success`, meters) and `queries.csv` (`a_x,a_y`), so
+//! - `stream.csv` (`a_x,a_y,success`, meters; the map's two attributes) and
+//!   `queries.csv` (`a_x,a_y`), so
 //!   `darling replay --stream stream.csv --queries queries.csv` re-learns the
 //!   very same trials.
 
@@ -22,7 +23,8 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use darling_grasp::gripper::{
-    CurvePoint, FingerState, JamExperiment, JamExperimentConfig, SuperquadricObject, Trial,
+    Approach, CurvePoint, FingerState, JamExperiment, JamExperimentConfig, Orientation, SelectionMapDef,
+    Trial,
 };
 use darling_grasp::plot::{
     Grid, LearningCurvePlot, MapPoint, SelectivityMapPlot, draw_learning_curve, draw_selectivity_map,
@@ -67,6 +69,12 @@ pub struct SimulateArgs {
     /// Probability that a reported outcome is flipped, in [0, 1].
     #[arg(long, value_name = "P", default_value_t = 0.0)]
     pub p_flip: f64,
+    /// Which object axis points up: x_up, y_up or z_up (the paper's case).
+    #[arg(long, value_name = "O", default_value = "z_up")]
+    pub orientation: Orientation,
+    /// The object axis the gripper approaches along: x, y or z (the paper's).
+    #[arg(long, value_name = "A", default_value = "z")]
+    pub approach: Approach,
     /// Trials after which to draw selectivity maps, comma-separated.
     /// [default: the jam trial, 200 trials after it, and the last trial]
     #[arg(long, value_name = "N,N,...", value_delimiter = ',')]
@@ -89,21 +97,24 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         eval_every: args.eval_every.get(),
         queries: args.queries.get(),
         p_flip: args.p_flip,
+        map: SelectionMapDef::new(args.orientation, args.approach),
         ..JamExperimentConfig::default()
     };
     let mut experiment = JamExperiment::new(config, params).context("invalid simulation setting")?;
     fs::create_dir_all(&args.out)
         .with_context(|| format!("cannot create output directory {}", args.out.display()))?;
 
+    let map = experiment.config().map;
+    let [x_name, y_name] = map.attribute_names();
     write_queries(&args.out.join("queries.csv"), &experiment)?;
     let stream_path = args.out.join("stream.csv");
-    let mut stream = CsvOut::create(&stream_path, "a_x,a_y,success")?;
+    let mut stream = CsvOut::create(&stream_path, &format!("{x_name},{y_name},success"))?;
     let progress = progress_bar(trials);
 
     let mut curve = vec![experiment.curve_point()?];
     let mut maps = Vec::new();
     while let Some(trial) = experiment.step()? {
-        stream.trial(&trial)?;
+        stream.trial(&map, &trial)?;
         let done = experiment.trials_done();
         if experiment.curve_due() {
             curve.push(experiment.curve_point()?);
@@ -131,19 +142,23 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let curve_csv = args.out.join("learning_curve.csv");
     write_curve(&curve_csv, &curve)?;
     let curve_png = args.out.join("learning_curve.png");
-    draw_curve(&curve_png, &curve, jam_at, args)?;
+    draw_curve(&curve_png, &curve, jam_at, args, &map)?;
 
-    summarise(&curve, jam_at, experiment.learner().len());
-    println!("wrote {} and {}", curve_csv.display(), curve_png.display());
+    // A closed stdout (`| head`) is an io::Error the caller treats as success,
+    // never a panic as `println!` would give.
+    let mut out = std::io::stdout().lock();
+    writeln!(out, "{}", summary(&curve, jam_at, experiment.learner().len()))?;
+    writeln!(out, "wrote {} and {}", curve_csv.display(), curve_png.display())?;
     for m in &maps {
-        println!("wrote {}", m.display());
+        writeln!(out, "wrote {}", m.display())?;
     }
-    println!(
+    writeln!(
+        out,
         "wrote {} and {} ({:.1} s)",
         stream_path.display(),
         args.out.join("queries.csv").display(),
         started.elapsed().as_secs_f64()
-    );
+    )?;
     Ok(())
 }
 
@@ -202,13 +217,9 @@ impl CsvOut {
 
     /// One stream row; `{}` prints the shortest exact decimal, so a replay
     /// reads back exactly the values learned here.
-    fn trial(&mut self, t: &Trial) -> anyhow::Result<()> {
-        self.line(format_args!(
-            "{},{},{}",
-            t.object.a_x(),
-            t.object.a_y(),
-            u8::from(t.success)
-        ))
+    fn trial(&mut self, map: &SelectionMapDef, t: &Trial) -> anyhow::Result<()> {
+        let [x, y] = map.attributes_of(&t.object);
+        self.line(format_args!("{x},{y},{}", u8::from(t.success)))
     }
 
     fn finish(mut self) -> anyhow::Result<()> {
@@ -219,9 +230,12 @@ impl CsvOut {
 }
 
 fn write_queries(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
-    let mut csv = CsvOut::create(path, "a_x,a_y")?;
+    let map = experiment.config().map;
+    let [x_name, y_name] = map.attribute_names();
+    let mut csv = CsvOut::create(path, &format!("{x_name},{y_name}"))?;
     for q in experiment.queries() {
-        csv.line(format_args!("{},{}", q.a_x(), q.a_y()))?;
+        let [x, y] = map.attributes_of(q);
+        csv.line(format_args!("{x},{y}"))?;
     }
     csv.finish()
 }
@@ -280,17 +294,16 @@ fn draw_map(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
 fn truth_grid(config: &JamExperimentConfig, fingers: FingerState) -> anyhow::Result<Grid> {
     let map = config.map;
     let gripper = config.gripper;
-    // The truth of a z-approach map depends only on (a_x, a_y); a_z is set to
-    // the largest extent so that the point is a valid object wherever a_x <= a_y.
-    // Below the diagonal (no objects there; the plot pales it out) the point is
-    // moved up onto it, so no spurious boundary is traced there.
+    // The map's attributes are ordered (first <= second). Below the diagonal
+    // (no objects there; the plot pales it out) the point is moved up onto it,
+    // so no spurious boundary is traced there.
     Ok(Grid::sample(
         TRUTH_CELLS,
         TRUTH_CELLS,
         MAP_RANGE_M,
         MAP_RANGE_M,
         |x, y| {
-            SuperquadricObject::new(x, x.max(y), MAP_RANGE_M.end)
+            map.object_at([x, x.max(y)])
                 .is_ok_and(|o| gripper.feasible(&o, map.orientation, map.approach, fingers))
         },
     )?)
@@ -335,6 +348,7 @@ fn draw_curve(
     curve: &[CurvePoint],
     jam_at: Option<usize>,
     args: &SimulateArgs,
+    map: &SelectionMapDef,
 ) -> anyhow::Result<()> {
     let error: Vec<(f64, f64)> = curve.iter().map(|p| (p.trial as f64, p.error)).collect();
     let store: Vec<(f64, f64)> = curve
@@ -342,7 +356,9 @@ fn draw_curve(
         .map(|p| (p.trial as f64, p.store_size as f64))
         .collect();
     let title = format!(
-        "Learning curve, z_up / z approach (seed {}, {} queries)",
+        "Learning curve, {} / {} approach (seed {}, {} queries)",
+        map.orientation,
+        map.approach,
         args.seed,
         args.queries.get()
     );
@@ -360,10 +376,10 @@ fn draw_curve(
     Ok(())
 }
 
-/// Prints the numbers a reader checks against fig. 12.
-fn summarise(curve: &[CurvePoint], jam_at: Option<usize>, stored: usize) {
+/// The numbers a reader checks against fig. 12, in one line.
+fn summary(curve: &[CurvePoint], jam_at: Option<usize>, stored: usize) -> String {
     let Some(last) = curve.last() else {
-        return;
+        return format!("no learning curve; {stored} exemplars stored");
     };
     let mut parts = Vec::new();
     let before = jam_at
@@ -386,5 +402,5 @@ fn summarise(curve: &[CurvePoint], jam_at: Option<usize>, stored: usize) {
         }
     }
     parts.push(format!("{:.3} at trial {} (end)", last.error, last.trial));
-    println!("{}; {stored} exemplars stored", parts.join(", "));
+    format!("{}; {stored} exemplars stored", parts.join(", "))
 }
