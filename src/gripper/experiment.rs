@@ -4,7 +4,7 @@
 //! Pure computation, stepped one trial at a time so a caller can show progress,
 //! take snapshots for plots, or log the stream.
 
-use rand::SeedableRng;
+use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use thiserror::Error;
 
@@ -35,6 +35,21 @@ pub enum ExperimentError {
     Core(#[from] CoreError),
 }
 
+/// How the query objects the error is measured on are drawn.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum QuerySampling {
+    /// From the object distribution itself, so the error estimates the chance
+    /// that the next object's prediction is wrong (the symmetric difference of
+    /// fig. 12 under the distribution the robot meets). The default.
+    #[default]
+    Objects,
+    /// The map's two attributes uniform over every possible pair (first <=
+    /// second, both in the object extent range), so every part of the map
+    /// counts alike, as with the paper's fig. 5 ("uniformly distributed over
+    /// the input domain").
+    UniformAttributes,
+}
+
 /// Settings of the jammed-finger experiment. Defaults are the paper's: 4000
 /// trials, the finger jams after trial 2000, error measured every 20 trials on
 /// 1000 query objects, no label noise.
@@ -53,6 +68,8 @@ pub struct JamExperimentConfig {
     /// Number of query objects the error is measured on, drawn once from the
     /// object distribution.
     pub queries: usize,
+    /// How the query objects are drawn.
+    pub query_sampling: QuerySampling,
     /// Probability that a reported outcome is flipped.
     pub p_flip: f64,
     /// The gripper.
@@ -71,6 +88,7 @@ impl Default for JamExperimentConfig {
             seed: 0,
             eval_every: 20,
             queries: 1000,
+            query_sampling: QuerySampling::Objects,
             p_flip: 0.0,
             gripper: ParallelJawGripper::paper(),
             objects: ObjectDistribution::default(),
@@ -127,8 +145,8 @@ impl JamExperiment {
         let mut query_rng = ChaCha8Rng::seed_from_u64(config.seed);
         query_rng.set_stream(1);
         let queries = (0..config.queries)
-            .map(|_| config.objects.sample(&mut query_rng))
-            .collect();
+            .map(|_| draw_query(&config, &mut query_rng))
+            .collect::<Result<_, _>>()?;
         let learner = Learner::new(config.map.attributes.len(), params)?;
         Ok(JamExperiment {
             config,
@@ -235,6 +253,21 @@ impl JamExperiment {
     }
 }
 
+/// One query object drawn as `config.query_sampling` says.
+fn draw_query(
+    config: &JamExperimentConfig,
+    rng: &mut ChaCha8Rng,
+) -> Result<SuperquadricObject, GripperError> {
+    match config.query_sampling {
+        QuerySampling::Objects => Ok(config.objects.sample(rng)),
+        QuerySampling::UniformAttributes => {
+            let range = config.objects.min_extent_m()..=config.objects.max_extent_m();
+            let (a, b) = (rng.random_range(range.clone()), rng.random_range(range));
+            config.map.object_at([a.min(b), a.max(b)])
+        }
+    }
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
@@ -267,6 +300,34 @@ mod tests {
             ..short(0)
         };
         assert!(JamExperiment::new(c, LearnerValidParams::default()).is_err());
+    }
+
+    #[test]
+    fn uniform_queries_cover_the_triangle_evenly() {
+        let c = JamExperimentConfig {
+            queries: 20_000,
+            query_sampling: QuerySampling::UniformAttributes,
+            ..short(3)
+        };
+        let e = JamExperiment::new(c, LearnerValidParams::default()).unwrap();
+        // Uniform over the ordered triangle: P(a_x < 25 mm) = 1 - (55/75)^2.
+        let below = e.queries().iter().filter(|q| q.a_x() < 0.025).count() as f64 / 20_000.0;
+        let expected = 1.0 - (55.0f64 / 75.0).powi(2);
+        assert!((below - expected).abs() < 0.015, "{below} vs {expected}");
+        // The object distribution crowds small a_x: 1 - (55/75)^3.
+        let objects = JamExperiment::new(
+            JamExperimentConfig {
+                queries: 20_000,
+                ..short(3)
+            },
+            LearnerValidParams::default(),
+        )
+        .unwrap();
+        let below = objects.queries().iter().filter(|q| q.a_x() < 0.025).count() as f64 / 20_000.0;
+        assert!(
+            (below - (1.0 - (55.0f64 / 75.0).powi(3))).abs() < 0.015,
+            "{below}"
+        );
     }
 
     #[test]

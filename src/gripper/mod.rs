@@ -35,7 +35,7 @@ mod pose;
 mod trial;
 
 pub use error::GripperError;
-pub use experiment::{CurvePoint, ExperimentError, JamExperiment, JamExperimentConfig};
+pub use experiment::{CurvePoint, ExperimentError, JamExperiment, JamExperimentConfig, QuerySampling};
 pub use grasp::{GraspKind, GraspPlan};
 pub use jaw::{FingerState, GripperGeometry, ParallelJawGripper};
 pub use maps::{OBJECT_DESCRIPTION, SelectionMapDef, selection_map_specs, selection_maps};

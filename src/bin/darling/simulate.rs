@@ -23,8 +23,8 @@ use std::time::Instant;
 
 use anyhow::{Context, bail};
 use darling_grasp::gripper::{
-    Approach, CurvePoint, FingerState, JamExperiment, JamExperimentConfig, Orientation, SelectionMapDef,
-    Trial,
+    Approach, CurvePoint, FingerState, JamExperiment, JamExperimentConfig, Orientation, QuerySampling,
+    SelectionMapDef, Trial,
 };
 use darling_grasp::plot::{
     Grid, LearningCurvePlot, MapPoint, SelectivityMapPlot, draw_learning_curve, draw_selectivity_map,
@@ -66,6 +66,12 @@ pub struct SimulateArgs {
     /// distribution.
     #[arg(long, value_name = "N", default_value_t = NonZeroUsize::new(1000).expect("1000 > 0"))]
     pub queries: NonZeroUsize,
+    /// How the query objects are drawn: `objects` (from the object
+    /// distribution: the chance the next object is mispredicted) or `uniform`
+    /// (the two attributes uniform over all possible pairs: every part of the
+    /// map counts alike).
+    #[arg(long, value_name = "HOW", value_enum, default_value_t = Queries::Objects)]
+    pub query_sampling: Queries,
     /// Probability that a reported outcome is flipped, in [0, 1].
     #[arg(long, value_name = "P", default_value_t = 0.0)]
     pub p_flip: f64,
@@ -83,6 +89,24 @@ pub struct SimulateArgs {
     pub learning: LearningArgs,
 }
 
+/// `--query-sampling` values.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, clap::ValueEnum)]
+pub enum Queries {
+    /// From the object distribution.
+    Objects,
+    /// Attributes uniform over all possible pairs.
+    Uniform,
+}
+
+impl From<Queries> for QuerySampling {
+    fn from(q: Queries) -> Self {
+        match q {
+            Queries::Objects => QuerySampling::Objects,
+            Queries::Uniform => QuerySampling::UniformAttributes,
+        }
+    }
+}
+
 /// Runs the experiment and writes every output file.
 pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let started = Instant::now();
@@ -96,6 +120,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         seed: args.seed,
         eval_every: args.eval_every.get(),
         queries: args.queries.get(),
+        query_sampling: args.query_sampling.into(),
         p_flip: args.p_flip,
         map: SelectionMapDef::new(args.orientation, args.approach),
         ..JamExperimentConfig::default()
@@ -356,11 +381,15 @@ fn draw_curve(
         .map(|p| (p.trial as f64, p.store_size as f64))
         .collect();
     let title = format!(
-        "Learning curve, {} / {} approach (seed {}, {} queries)",
+        "Learning curve, {} / {} approach (seed {}, {} {} queries)",
         map.orientation,
         map.approach,
         args.seed,
-        args.queries.get()
+        args.queries.get(),
+        match args.query_sampling {
+            Queries::Objects => "object",
+            Queries::Uniform => "uniform",
+        }
     );
     let fault_label = jam_at.map(|j| format!("finger jams after trial {j}"));
     draw_learning_curve(
