@@ -53,16 +53,16 @@ pub enum GripperError {
         /// The value given.
         value: f64,
     },
-    /// The jam push tolerance leaves no object the jammed gripper could hold.
+    /// A finger that would travel past the other finger's open position.
     #[error(
-        "jam_max_push_m = {max_push} m must be less than half the jaw opening ({half_opening} m), \
-         otherwise a jammed gripper could hold anything a healthy one can"
+        "finger_travel_m = {travel} m must not exceed jaw_opening_m = {opening} m \
+         (a finger cannot pass the other's open position)"
     )]
-    PushToleranceTooLarge {
-        /// The push tolerance given, in meters.
-        max_push: f64,
-        /// Half the jaw opening, in meters.
-        half_opening: f64,
+    TravelExceedsOpening {
+        /// Finger travel given, in meters.
+        travel: f64,
+        /// Jaw opening given, in meters.
+        opening: f64,
     },
     /// A name that is not one of the known orientations or approaches.
     #[error("unknown {kind} {given:?}; expected one of {expected}")]

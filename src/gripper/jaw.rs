@@ -91,11 +91,7 @@ impl ParallelJawGripper {
         let opening = positive_length("jaw_opening_m", geometry.jaw_opening_m)?;
         let travel = positive_length("finger_travel_m", geometry.finger_travel_m)?;
         if travel > opening {
-            return Err(GripperError::EmptyRange {
-                name: "finger_travel_m (lower) vs jaw_opening_m (upper)",
-                min: travel,
-                max: opening,
-            });
+            return Err(GripperError::TravelExceedsOpening { travel, opening });
         }
         non_negative_length("jam_max_push_m", geometry.jam_max_push_m)?;
         non_negative_length("side_grasp_min_height_m", geometry.side_grasp_min_height_m)?;
