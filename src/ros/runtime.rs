@@ -56,6 +56,8 @@ pub fn ros_name(setup: &NodeSetup, name: &str) -> anyhow::Result<Name> {
 
 struct Logger {
     level: log::LevelFilter,
+    /// Level for other crates (DDS internals), from `DARLING_DDS_LOG`; errors by default.
+    dds_level: log::LevelFilter,
     stderr: bool,
     logger_name: String,
     rosout: Mutex<Option<NodeLoggingHandle>>,
@@ -66,8 +68,8 @@ impl log::Log for Logger {
         if metadata.target().starts_with(env!("CARGO_CRATE_NAME")) {
             metadata.level() <= self.level
         } else {
-            // DDS internals: only errors, they are rarely actionable.
-            metadata.level() <= log::Level::Error
+            // DDS internals: only errors unless asked; they are rarely actionable.
+            metadata.level() <= self.dds_level
         }
     }
 
@@ -128,14 +130,19 @@ pub fn init_logging(setup: &NodeSetup) {
         .fully_qualified_name()
         .trim_start_matches('/')
         .replace('/', ".");
+    let dds_level = std::env::var("DARLING_DDS_LOG")
+        .ok()
+        .and_then(|v| v.parse().ok())
+        .unwrap_or(log::LevelFilter::Error);
     let logger = LOGGER.get_or_init(|| Logger {
         level,
+        dds_level,
         stderr: setup.stdout_logs,
         logger_name,
         rosout: Mutex::new(None),
     });
     if log::set_logger(logger).is_ok() {
-        log::set_max_level(level.max(log::LevelFilter::Error));
+        log::set_max_level(level.max(dds_level));
     }
 }
 
