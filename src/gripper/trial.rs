@@ -135,12 +135,14 @@ mod tests {
 
     #[test]
     fn seed_pins_the_stream() {
-        // Pins the first object of seed 1 so a change of generator or sampling
-        // (which would silently change every experiment) shows up here.
-        let t = sim(0.0, 1).trial(Orientation::ZUp, Approach::Z, FingerState::Healthy);
-        let again = sim(0.0, 1).trial(Orientation::ZUp, Approach::Z, FingerState::Healthy);
-        assert_eq!(t, again);
-        assert!(t.object.a_x() >= 0.005 && t.object.a_z() <= 0.08);
+        // The first object of seed 0, exactly. ChaCha8 and rand's float
+        // sampling are specified bit for bit, so this holds on every platform;
+        // a change of generator or of the sampling order (which would silently
+        // change every recorded experiment) fails here.
+        let t = sim(0.0, 0).trial(Orientation::ZUp, Approach::Z, FingerState::Healthy);
+        assert_eq!(t.object.a_x(), 0.03994412917172076);
+        assert_eq!(t.object.a_y(), 0.05743574320060488);
+        assert!(!t.feasible && !t.success);
     }
 
     #[test]
