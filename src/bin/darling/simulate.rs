@@ -2,8 +2,9 @@
 //! figures.
 //!
 //! The z-up / z-approach selection map (or the one named by `--orientation`
-//! and `--approach`) is learned from a seeded stream of grasp trials; after `--jam-at` trials one finger jams, and the learner must
-//! forget what it knew. Outputs, all in `--out`:
+//! and `--approach`) is learned from a seeded stream of grasp trials; after
+//! `--jam-at` trials one finger jams, and the learner must forget what it
+//! knew. Outputs, all in `--out`:
 //!
 //! - `learning_curve.csv` (`trial,error,store_size`) and `learning_curve.png`
 //!   (fig. 12);
@@ -15,30 +16,26 @@
 //!   `darling replay --stream stream.csv --queries queries.csv` re-learns the
 //!   very same trials.
 
-use std::fs::{self, File};
-use std::io::{BufWriter, IsTerminal, Write};
+mod csv;
+mod figures;
+
+use std::fs;
+use std::io::{IsTerminal, Write};
 use std::num::NonZeroUsize;
-use std::path::{Path, PathBuf};
+use std::path::PathBuf;
 use std::time::Instant;
 
 use anyhow::{Context, bail};
 use darling_grasp::gripper::{
     Approach, CurvePoint, FingerState, JamExperiment, JamExperimentConfig, Orientation, QuerySampling,
-    SelectionMapDef, Trial,
-};
-use darling_grasp::plot::{
-    Grid, LearningCurvePlot, MapPoint, SelectivityMapPlot, draw_learning_curve, draw_selectivity_map,
+    SelectionMapDef,
 };
 use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::learning_args::LearningArgs;
+use csv::{CsvOut, write_curve, write_queries};
+use figures::{draw_curve, draw_map, draw_true_map};
 
-/// Extent range of the selectivity maps, meters (the paper's maps span 0..80 mm).
-const MAP_RANGE_M: std::ops::Range<f64> = 0.0..0.080;
-/// Cells per side of the predicted map (0.4 mm each).
-const MAP_CELLS: usize = 200;
-/// Cells per side of the grid the true boundary is traced on (0.2 mm each).
-const TRUTH_CELLS: usize = 400;
 /// Trials after the jam at which the default "just after" map is drawn: two
 /// rebuilds with the paper's schedule, so the map shows the change under way.
 const JUST_AFTER: usize = 200;
@@ -62,8 +59,8 @@ pub struct SimulateArgs {
     /// Measure the error every N trials.
     #[arg(long, value_name = "N", default_value_t = NonZeroUsize::new(20).expect("20 > 0"))]
     pub eval_every: NonZeroUsize,
-    /// Query objects the error is measured on, drawn once from the object
-    /// distribution.
+    /// Query objects the error is measured on, drawn once (see
+    /// --query-sampling).
     #[arg(long, value_name = "N", default_value_t = NonZeroUsize::new(1000).expect("1000 > 0"))]
     pub queries: NonZeroUsize,
     /// How the query objects are drawn: `objects` (from the object
@@ -167,7 +164,11 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     let curve_csv = args.out.join("learning_curve.csv");
     write_curve(&curve_csv, &curve)?;
     let curve_png = args.out.join("learning_curve.png");
-    draw_curve(&curve_png, &curve, jam_at, args, &map)?;
+    let queries = match args.query_sampling {
+        Queries::Objects => format!("{} object queries", args.queries),
+        Queries::Uniform => format!("{} uniform queries", args.queries),
+    };
+    draw_curve(&curve_png, &curve, jam_at, &map, args.seed, &queries)?;
 
     // A closed stdout (`| head`) is an io::Error the caller treats as success,
     // never a panic as `println!` would give.
@@ -217,192 +218,6 @@ fn progress_bar(trials: usize) -> ProgressBar {
         bar.set_style(style);
     }
     bar
-}
-
-/// A CSV file being written, with its path for error messages.
-struct CsvOut {
-    path: PathBuf,
-    out: BufWriter<File>,
-}
-
-impl CsvOut {
-    fn create(path: &Path, header: &str) -> anyhow::Result<Self> {
-        let file = File::create(path).with_context(|| format!("cannot create {}", path.display()))?;
-        let mut csv = CsvOut {
-            path: path.to_owned(),
-            out: BufWriter::new(file),
-        };
-        csv.line(format_args!("{header}"))?;
-        Ok(csv)
-    }
-
-    fn line(&mut self, row: std::fmt::Arguments<'_>) -> anyhow::Result<()> {
-        writeln!(self.out, "{row}").with_context(|| format!("cannot write {}", self.path.display()))
-    }
-
-    /// One stream row; `{}` prints the shortest exact decimal, so a replay
-    /// reads back exactly the values learned here.
-    fn trial(&mut self, map: &SelectionMapDef, t: &Trial) -> anyhow::Result<()> {
-        let [x, y] = map.attributes_of(&t.object);
-        self.line(format_args!("{x},{y},{}", u8::from(t.success)))
-    }
-
-    fn finish(mut self) -> anyhow::Result<()> {
-        self.out
-            .flush()
-            .with_context(|| format!("cannot write {}", self.path.display()))
-    }
-}
-
-fn write_queries(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
-    let map = experiment.config().map;
-    let [x_name, y_name] = map.attribute_names();
-    let mut csv = CsvOut::create(path, &format!("{x_name},{y_name}"))?;
-    for q in experiment.queries() {
-        let [x, y] = map.attributes_of(q);
-        csv.line(format_args!("{x},{y}"))?;
-    }
-    csv.finish()
-}
-
-fn write_curve(path: &Path, curve: &[CurvePoint]) -> anyhow::Result<()> {
-    let mut csv = CsvOut::create(path, "trial,error,store_size")?;
-    for p in curve {
-        csv.line(format_args!("{},{},{}", p.trial, p.error, p.store_size))?;
-    }
-    csv.finish()
-}
-
-/// Draws the learned map now, with the boundary of the current truth.
-fn draw_map(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
-    let learner = experiment.learner();
-    let predicted = Grid::try_sample(MAP_CELLS, MAP_CELLS, MAP_RANGE_M, MAP_RANGE_M, |x, y| {
-        anyhow::Ok(learner.predict(&[x, y])?.feasible)
-    })?;
-    let map = experiment.config().map;
-    let fingers = experiment.current_fingers();
-    let truth = truth_grid(experiment.config(), fingers)?;
-    let exemplars: Vec<MapPoint> = learner
-        .exemplars()
-        .map(|e| MapPoint {
-            x_m: e.location[0],
-            y_m: e.location[1],
-            success: e.success,
-        })
-        .collect();
-    let state = state_name(fingers);
-    let [x_name, y_name] = map.attribute_names();
-    let title = format!(
-        "{} / {} approach, after trial {} ({state}, {} stored)",
-        map.orientation,
-        map.approach,
-        experiment.trials_done(),
-        learner.len()
-    );
-    draw_selectivity_map(
-        path,
-        &SelectivityMapPlot {
-            title: &title,
-            x_name,
-            y_name,
-            predicted: &predicted,
-            fill_labels: ["predicted feasible", "predicted infeasible"],
-            truth: &truth,
-            exemplars: &exemplars,
-            ordered: true,
-        },
-    )?;
-    Ok(())
-}
-
-/// The ground truth of the experiment's map in `fingers`, on the map's grid.
-fn truth_grid(config: &JamExperimentConfig, fingers: FingerState) -> anyhow::Result<Grid> {
-    let map = config.map;
-    let gripper = config.gripper;
-    // The map's attributes are ordered (first <= second). Below the diagonal
-    // (no objects there; the plot pales it out) the point is moved up onto it,
-    // so no spurious boundary is traced there.
-    Ok(Grid::sample(
-        TRUTH_CELLS,
-        TRUTH_CELLS,
-        MAP_RANGE_M,
-        MAP_RANGE_M,
-        |x, y| {
-            map.object_at([x, x.max(y)])
-                .is_ok_and(|o| gripper.feasible(&o, map.orientation, map.approach, fingers))
-        },
-    )?)
-}
-
-fn state_name(fingers: FingerState) -> &'static str {
-    match fingers {
-        FingerState::Healthy => "healthy fingers",
-        FingerState::Jammed => "finger jammed",
-    }
-}
-
-/// Draws the true map of one finger state (fig. 10).
-fn draw_true_map(path: &Path, config: &JamExperimentConfig, fingers: FingerState) -> anyhow::Result<()> {
-    let truth = truth_grid(config, fingers)?;
-    let map = config.map;
-    let [x_name, y_name] = map.attribute_names();
-    let title = format!(
-        "True {} / {} approach selectivity map ({})",
-        map.orientation,
-        map.approach,
-        state_name(fingers)
-    );
-    draw_selectivity_map(
-        path,
-        &SelectivityMapPlot {
-            title: &title,
-            x_name,
-            y_name,
-            predicted: &truth,
-            fill_labels: ["feasible", "infeasible"],
-            truth: &truth,
-            exemplars: &[],
-            ordered: true,
-        },
-    )?;
-    Ok(())
-}
-
-fn draw_curve(
-    path: &Path,
-    curve: &[CurvePoint],
-    jam_at: Option<usize>,
-    args: &SimulateArgs,
-    map: &SelectionMapDef,
-) -> anyhow::Result<()> {
-    let error: Vec<(f64, f64)> = curve.iter().map(|p| (p.trial as f64, p.error)).collect();
-    let store: Vec<(f64, f64)> = curve
-        .iter()
-        .map(|p| (p.trial as f64, p.store_size as f64))
-        .collect();
-    let title = format!(
-        "Learning curve, {} / {} approach (seed {}, {} {} queries)",
-        map.orientation,
-        map.approach,
-        args.seed,
-        args.queries.get(),
-        match args.query_sampling {
-            Queries::Objects => "object",
-            Queries::Uniform => "uniform",
-        }
-    );
-    let fault_label = jam_at.map(|j| format!("finger jams after trial {j}"));
-    draw_learning_curve(
-        path,
-        &LearningCurvePlot {
-            title: &title,
-            error: &error,
-            store_size: &store,
-            fault_at: jam_at.map(|j| j as f64),
-            fault_label: fault_label.as_deref().unwrap_or(""),
-        },
-    )?;
-    Ok(())
 }
 
 /// The numbers a reader checks against fig. 12, in one line.
