@@ -154,4 +154,3 @@ fn store_size_levels_off_and_survives_the_jam() {
         size(2000)
     );
 }
-
