@@ -19,7 +19,21 @@
 //! approach axis, which is why those are a selection map's attributes.
 //!
 //! For z-up / z-approach (the paper's fig. 9) this is: feasible iff a_x fits,
-//! i.e. a_x <= 38 mm healthy and 25 mm <= a_x <= 38 mm jammed.
+//! i.e. a_x <= 38 mm healthy and 25 mm <= a_x <= 38 mm jammed. All nine
+//! combinations, with "fits" meaning within [`ParallelJawGripper::width_range_m`]
+//! and h = [`side_grasp_min_height_m`] (15 mm for the paper's gripper):
+//!
+//! | orientation | approach | grasp | closes across | also needs |
+//! |-------------|----------|-------|---------------|------------|
+//! | z_up        | z        | top   | a_x           |            |
+//! | z_up        | x        | side  | a_y           | a_z >= h   |
+//! | z_up        | y        | side  | a_x           | a_z >= h   |
+//! | y_up        | y        | top   | a_x           |            |
+//! | y_up        | x        | side  | a_z           | a_y >= h   |
+//! | y_up        | z        | side  | a_x           | a_y >= h   |
+//! | x_up        | x        | top   | a_y           |            |
+//! | x_up        | y        | side  | a_z           | a_x >= h   |
+//! | x_up        | z        | side  | a_y           | a_x >= h   |
 //!
 //! [`side_grasp_min_height_m`]: super::GripperGeometry::side_grasp_min_height_m
 
