@@ -196,6 +196,31 @@ mod tests {
     }
 
     #[test]
+    fn a_jam_only_takes_grasps_away() {
+        use rand::SeedableRng;
+        let g = ParallelJawGripper::paper();
+        let d = super::super::ObjectDistribution::default();
+        let mut rng = rand_chacha::ChaCha8Rng::seed_from_u64(2);
+        let (mut lost, mut total) = (0, 0);
+        for _ in 0..5_000 {
+            let o = d.sample(&mut rng);
+            for or in Orientation::ALL {
+                for ap in Approach::ALL {
+                    let healthy = g.feasible(&o, or, ap, H);
+                    let jammed = g.feasible(&o, or, ap, J);
+                    assert!(
+                        healthy || !jammed,
+                        "{or}/{ap}: jammed succeeds where healthy fails, {o:?}"
+                    );
+                    lost += usize::from(healthy && !jammed);
+                    total += 1;
+                }
+            }
+        }
+        assert!(lost > total / 10, "the jam should matter: {lost} of {total}");
+    }
+
+    #[test]
     fn outcome_depends_only_on_perpendicular_extents() {
         let g = ParallelJawGripper::paper();
         let sizes = [6.0, 14.0, 15.0, 24.0, 26.0, 37.0, 39.0, 70.0];
