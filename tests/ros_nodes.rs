@@ -1,0 +1,450 @@
+//! Both nodes as real processes on private ROS domains over loopback, driven
+//! by a ros2-client test node: trials flow, queries answer, the map adapts
+//! after a jam, remapping and parameter files take effect, bad input gets
+//! error statuses.
+//!
+//! DDS tests need a private network namespace; run them through
+//! `scripts/ros_test.sh`, which provides one. Outside it they fail with that
+//! advice instead of flooding the host network.
+
+use std::io::Write as _;
+use std::net::{IpAddr, Ipv4Addr};
+use std::process::{Child, Command, Output, Stdio};
+use std::time::{Duration, Instant};
+
+use darling_grasp::ros::msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
+use darling_grasp::ros::qos;
+use ros2_client::{
+    Client, Context, Name, Node, NodeName, NodeOptions, Publisher, ServiceMapping,
+    dds::rustdds::DomainParticipantBuilder,
+};
+
+const LEARNER: &str = env!("CARGO_BIN_EXE_feasibility_node");
+const GRIPPER: &str = env!("CARGO_BIN_EXE_gripper_sim_node");
+
+fn require_private_netns() {
+    let dev = std::fs::read_to_string("/proc/net/dev").expect("/proc/net/dev");
+    let interfaces: Vec<&str> = dev
+        .lines()
+        .skip(2)
+        .filter_map(|l| l.split(':').next())
+        .map(str::trim)
+        .collect();
+    assert_eq!(
+        interfaces,
+        ["lo"],
+        "these tests start DDS participants: run them through scripts/ros_test.sh, \
+         which puts them in a private network namespace"
+    );
+}
+
+/// A node process that is interrupted (SIGINT) when dropped.
+struct Proc {
+    child: Child,
+    name: &'static str,
+}
+
+impl Proc {
+    fn spawn(bin: &str, name: &'static str, domain: u16, args: &[&str]) -> Proc {
+        let child = Command::new(bin)
+            .args(args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .stdout(Stdio::piped())
+            .stderr(Stdio::piped())
+            .spawn()
+            .unwrap_or_else(|e| panic!("cannot start {bin}: {e}"));
+        Proc { child, name }
+    }
+
+    fn alive(&mut self) -> bool {
+        self.child.try_wait().ok().flatten().is_none()
+    }
+
+    fn interrupt(&mut self) {
+        // SAFETY-free: `kill` through the command line keeps this test free of libc.
+        let _ = Command::new("kill")
+            .args(["-INT", &self.child.id().to_string()])
+            .status();
+    }
+
+    fn finish(mut self, timeout: Duration) -> Output {
+        let start = Instant::now();
+        while self.alive() && start.elapsed() < timeout {
+            std::thread::sleep(Duration::from_millis(50));
+        }
+        if self.alive() {
+            let _ = self.child.kill();
+        }
+        let child = std::mem::replace(&mut self.child, Command::new("true").spawn().expect("true"));
+        child.wait_with_output().expect("wait")
+    }
+
+    fn stop(mut self) -> Output {
+        self.interrupt();
+        let name = self.name;
+        let out = self.finish(Duration::from_secs(10));
+        assert!(
+            out.status.success(),
+            "{name} did not exit cleanly on SIGINT: {:?}\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+        out
+    }
+}
+
+impl Drop for Proc {
+    fn drop(&mut self) {
+        if self.alive() {
+            self.interrupt();
+            std::thread::sleep(Duration::from_millis(200));
+            let _ = self.child.kill();
+        }
+    }
+}
+
+/// A ros2-client node for the test side.
+struct TestNode {
+    node: Node,
+    _context: Context,
+}
+
+impl TestNode {
+    fn new(domain: u16) -> TestNode {
+        let participant = DomainParticipantBuilder::new(domain)
+            .with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)])
+            .build()
+            .expect("participant");
+        let context = Context::from_domain_participant(participant).expect("context");
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "ros_nodes_test").expect("name"),
+                NodeOptions::new()
+                    .enable_rosout(false)
+                    .start_parameter_services(false),
+            )
+            .expect("node");
+        let spinner = node.spinner().expect("spinner");
+        tokio::task::spawn_local(async move {
+            let _ = spinner.spin().await;
+        });
+        TestNode {
+            node,
+            _context: context,
+        }
+    }
+
+    async fn publisher(&mut self, topic: &str) -> Publisher<GraspOutcome> {
+        let t = self
+            .node
+            .create_topic(
+                &Name::parse(topic).expect("topic"),
+                GraspOutcome::type_name(),
+                &qos::outcomes(),
+            )
+            .expect("topic");
+        let p = self
+            .node
+            .create_publisher(&t, Some(qos::outcomes()))
+            .expect("publisher");
+        tokio::time::timeout(Duration::from_secs(20), p.wait_for_subscription(&self.node))
+            .await
+            .unwrap_or_else(|_| panic!("nobody subscribed to {topic}"));
+        tokio::time::sleep(Duration::from_millis(300)).await;
+        p
+    }
+
+    async fn client(&mut self, service: &str) -> Client<GraspFeasibilityRequest, GraspFeasibilityResponse> {
+        let c = self
+            .node
+            .create_client(
+                ServiceMapping::Enhanced,
+                &Name::parse(service).expect("service"),
+                &GraspFeasibilityResponse::service_type_name(),
+                qos::services(),
+                qos::services(),
+            )
+            .expect("client");
+        tokio::time::timeout(Duration::from_secs(20), c.wait_for_service(&self.node))
+            .await
+            .unwrap_or_else(|_| panic!("service {service} never appeared"));
+        c
+    }
+}
+
+async fn ask(
+    client: &Client<GraspFeasibilityRequest, GraspFeasibilityResponse>,
+    extents: &[f64],
+    orientation: &str,
+    approach: &str,
+) -> GraspFeasibilityResponse {
+    let req = GraspFeasibilityRequest {
+        object_extents: extents.to_vec(),
+        orientation: orientation.into(),
+        approach: approach.into(),
+    };
+    for _ in 0..5 {
+        if let Ok(Ok(r)) =
+            tokio::time::timeout(Duration::from_secs(2), client.async_call_service(req.clone())).await
+        {
+            return r;
+        }
+    }
+    panic!("no answer to {req:?}");
+}
+
+fn outcome(source: &str, id: u64, width: f64) -> GraspOutcome {
+    GraspOutcome {
+        source: source.into(),
+        trial_id: id,
+        orientation: "z_up".into(),
+        approach: "z".into(),
+        object_extents: vec![width, 0.07, 0.075],
+        success: width < 0.038,
+        ..GraspOutcome::default()
+    }
+}
+
+fn run_local<F: std::future::Future<Output = ()>>(f: F) {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    tokio::task::LocalSet::new().block_on(&rt, f);
+}
+
+#[test]
+fn bad_command_lines_exit_2_with_a_reason() {
+    let cases: &[(&str, &[&str], &str)] = &[
+        (LEARNER, &["--bogus"], "unknown argument '--bogus'"),
+        (
+            LEARNER,
+            &["--ros-args", "--frob"],
+            "unknown ROS argument '--frob'",
+        ),
+        (LEARNER, &["--ros-args", "-p", "alpha:=2.0"], "alpha"),
+        (LEARNER, &["--ros-args", "-p", "p_max:=0.9"], "p_max"),
+        (LEARNER, &["--ros-args", "-r", "__ns:=relative"], "namespace"),
+        (
+            LEARNER,
+            &["--ros-args", "--params-file", "/no/such.yaml"],
+            "/no/such.yaml",
+        ),
+        (
+            GRIPPER,
+            &["--ros-args", "-p", "combinations:=[z_up/w]"],
+            "approach",
+        ),
+        (GRIPPER, &["--ros-args", "-p", "rate_hz:=-1.0"], "rate_hz"),
+    ];
+    for (bin, args, needle) in cases {
+        let out = Command::new(bin).args(*args).output().expect("run");
+        let stderr = String::from_utf8_lossy(&out.stderr);
+        assert_eq!(out.status.code(), Some(2), "{args:?}: {stderr}");
+        assert!(
+            stderr.contains(needle),
+            "{args:?}: expected '{needle}' in: {stderr}"
+        );
+    }
+    let help = Command::new(LEARNER).arg("--help").output().expect("run");
+    assert!(help.status.success());
+    assert!(String::from_utf8_lossy(&help.stdout).contains("rebuild_every"));
+}
+
+#[test]
+fn trials_flow_and_the_map_adapts_after_a_jam() {
+    require_private_netns();
+    let dir = tempfile::tempdir().expect("tempdir");
+    let learner = Proc::spawn(LEARNER, "feasibility_node", 91, &[]);
+    let plot = format!("plot_dir:={}", dir.path().display());
+    let gripper = Proc::spawn(
+        GRIPPER,
+        "gripper_sim",
+        91,
+        &[
+            "--ros-args",
+            "-p",
+            "max_trials:=1200",
+            "-p",
+            "jam_after_trials:=500",
+            "-p",
+            "rate_hz:=1000.0",
+            "-p",
+            "eval_every:=100",
+            "-p",
+            "eval_objects:=100",
+            "-p",
+            "combinations:=[z_up/z]",
+            "-p",
+            &plot,
+        ],
+    );
+    let out = gripper.finish(Duration::from_secs(300));
+    let stderr = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        out.status.success(),
+        "gripper_sim failed: {:?}\n{stderr}",
+        out.status
+    );
+    let stdout = String::from_utf8_lossy(&out.stdout);
+    assert!(stdout.contains("summary: trials=1200"), "{stdout}");
+    let csv = std::fs::read_to_string(dir.path().join("error_curve.csv")).expect("error_curve.csv");
+    let curve: Vec<(u64, f64)> = csv
+        .lines()
+        .skip(1)
+        .map(|l| {
+            let f: Vec<&str> = l.split(',').collect();
+            (f[0].parse().unwrap(), f[1].parse().unwrap())
+        })
+        .collect();
+    let at = |t: u64| {
+        curve
+            .iter()
+            .find(|p| p.0 == t)
+            .map(|p| p.1)
+            .unwrap_or_else(|| panic!("no point at {t}: {csv}"))
+    };
+    let before = at(500);
+    let peak = at(600).max(at(700));
+    let end = at(1200);
+    assert!(before < 0.1, "learned badly before the jam: {csv}");
+    assert!(peak > 0.2, "the jam should raise the error: {csv}");
+    assert!(end < peak - 0.1, "the map should adapt after the jam: {csv}");
+    assert!(dir.path().join("error_curve.png").is_file());
+    learner.stop();
+}
+
+#[test]
+fn remapping_and_parameter_files_take_effect() {
+    require_private_netns();
+    let mut file = tempfile::NamedTempFile::new().expect("temp file");
+    write!(
+        file,
+        "/cell/feasibility_node:\n  ros__parameters:\n    outcome_topics: [/robot_a/outcomes, /robot_b/outcomes]\n    \
+         rebuild_every: 5\n/**:\n  ros__parameters:\n    not_ours: 1\n"
+    )
+    .expect("write");
+    let path = file.path().display().to_string();
+    let learner = Proc::spawn(
+        LEARNER,
+        "feasibility_node",
+        92,
+        &[
+            "--ros-args",
+            "-r",
+            "__ns:=/cell",
+            "-r",
+            "/grasp_feasibility:=/cell/feasibility",
+            "--params-file",
+            &path,
+        ],
+    );
+    run_local(async {
+        let mut t = TestNode::new(92);
+        let a = t.publisher("/robot_a/outcomes").await;
+        let b = t.publisher("/robot_b/outcomes").await;
+        for i in 0..40u64 {
+            let width = 0.005 + 0.06 * ((i * 7) % 40) as f64 / 40.0;
+            let publisher = if i % 2 == 0 { &a } else { &b };
+            publisher
+                .publish(outcome(if i % 2 == 0 { "a" } else { "b" }, i, width))
+                .expect("publish");
+        }
+        let client = t.client("/cell/feasibility").await;
+        let start = Instant::now();
+        loop {
+            let r = ask(&client, &[0.01, 0.07, 0.075], "z_up", "z").await;
+            assert_eq!(r.status, GraspFeasibilityResponse::STATUS_OK, "{}", r.message);
+            // Both topics feed the map, and rebuild_every = 5 builds trees early.
+            if r.candidates[0].support > 0 && r.candidates[0].feasible {
+                break;
+            }
+            assert!(start.elapsed() < Duration::from_secs(20), "never learned: {r:?}");
+            tokio::time::sleep(Duration::from_millis(200)).await;
+        }
+    });
+    let out = learner.stop();
+    let log = String::from_utf8_lossy(&out.stderr);
+    assert!(
+        log.contains("learning from /robot_a/outcomes") && log.contains("learning from /robot_b/outcomes"),
+        "{log}"
+    );
+    assert!(log.contains("/cell/feasibility_node ready"), "{log}");
+    assert!(log.contains("ignoring parameter 'not_ours'"), "{log}");
+}
+
+#[test]
+fn bad_requests_get_statuses_and_bad_outcomes_are_survived() {
+    require_private_netns();
+    let mut learner = Proc::spawn(LEARNER, "feasibility_node", 93, &[]);
+    run_local(async {
+        let mut t = TestNode::new(93);
+        let p = t.publisher("/grasp_outcomes").await;
+        let bad = [
+            GraspOutcome {
+                object_extents: vec![f64::NAN, 0.02, 0.03],
+                ..outcome("bad", 1, 0.01)
+            },
+            GraspOutcome {
+                object_extents: vec![],
+                ..outcome("bad", 2, 0.01)
+            },
+            GraspOutcome {
+                object_extents: vec![-0.01, 0.02, 0.03],
+                ..outcome("bad", 3, 0.01)
+            },
+            GraspOutcome {
+                orientation: "sideways".into(),
+                ..outcome("bad", 4, 0.01)
+            },
+            GraspOutcome {
+                approach: "w".into(),
+                ..outcome("bad", 5, 0.01)
+            },
+            GraspOutcome {
+                source: String::new(),
+                ..outcome("bad", 6, 0.01)
+            },
+            outcome("bad", 7, 0.01),
+            outcome("bad", 7, 0.01),
+        ];
+        for m in bad {
+            p.publish(m).expect("publish");
+        }
+        let client = t.client("/grasp_feasibility").await;
+        type R = GraspFeasibilityResponse;
+        let cases: [(&[f64], &str, &str, u8); 6] = [
+            (&[0.01, 0.02, 0.03], "", "", R::STATUS_OK),
+            (&[0.01, 0.02], "", "", R::STATUS_BAD_EXTENTS),
+            (&[0.01, f64::INFINITY, 0.03], "", "", R::STATUS_BAD_EXTENTS),
+            (&[0.03, 0.02, 0.01], "", "", R::STATUS_BAD_EXTENTS),
+            (
+                &[0.01, 0.02, 0.03],
+                "upside_down",
+                "",
+                R::STATUS_UNKNOWN_ORIENTATION,
+            ),
+            (&[0.01, 0.02, 0.03], "z_up", "w", R::STATUS_UNKNOWN_APPROACH),
+        ];
+        for (extents, o, a, status) in cases {
+            let r = ask(&client, extents, o, a).await;
+            assert_eq!(r.status, status, "{extents:?} {o:?} {a:?}: {}", r.message);
+            assert_eq!(r.message.is_empty(), status == R::STATUS_OK, "{}", r.message);
+        }
+    });
+    assert!(learner.alive(), "the node died on bad input");
+    let out = learner.stop();
+    let log = String::from_utf8_lossy(&out.stderr);
+    for reason in [
+        "not_finite",
+        "wrong_length",
+        "not_positive",
+        "unknown_orientation",
+        "unknown_approach",
+        "empty_source",
+        "duplicate",
+    ] {
+        assert!(log.contains(reason), "no logged rejection '{reason}':\n{log}");
+    }
+}
