@@ -11,6 +11,18 @@
 //! than rebuilt per batch (a copy of a 10⁵ store would cost more than the
 //! observation being measured).
 
+/*
+## 2026-12-13, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 25 % steal), rustc 1.95.0
+
+Medians; the store size is the one reached after the 4·N pre-fill.
+
+```
+observe/1000    (1,073 stored)    ours 2.03 µs   naive 102.6 µs   naive/ours 51x
+observe/10000   (11,270 stored)   ours 2.83 µs   naive 1.40 ms    naive/ours 493x
+observe/100000  (113,700 stored)  ours 3.35 µs   naive 11.1 ms    naive/ours 3324x
+```
+*/
+
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -20,7 +32,7 @@ use darling_grasp::test_utils::{NaiveStore, Sample, gripper_stream};
 
 const SIZES: [usize; 3] = [1_000, 10_000, 100_000];
 /// Points observed while measuring, cycled; beyond the pre-fill points.
-const MEASURE_POINTS: usize = 1 << 16;
+const MEASURE_POINTS: usize = 1 << 20;
 
 fn params_for(n: usize) -> LearnerValidParams {
     LearnerParams::default()
@@ -92,7 +104,7 @@ criterion_group! {
     config = Criterion::default()
         .without_plots()
         .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3))
+        .measurement_time(Duration::from_secs(2))
         .sample_size(30);
     targets = observe
 }

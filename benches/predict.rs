@@ -6,6 +6,16 @@
 //! queries are (a_x, a_y) of fresh objects from the same distribution,
 //! cycled so that consecutive calls land in different regions.
 
+/*
+## 2026-12-13, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 25 % steal), rustc 1.95.0
+
+```
+predict/1000      learner 40.6 ns   tree 39.4 ns   naive 27.2 ns
+predict/10000     learner 105 ns    tree 115 ns    naive 138 ns
+predict/100000    learner 216 ns    tree 208 ns    naive 250 ns
+```
+*/
+
 use std::hint::black_box;
 use std::time::Duration;
 

@@ -5,6 +5,17 @@
 //! (a_x, a_y; no label noise), the exemplars a store holds before any
 //! forgetting. The naive build stops at 10⁵: at 10⁶ one build takes seconds.
 
+/*
+## 2026-12-13, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 25 % steal), rustc 1.95.0
+
+```
+rebuild/1000      ours 200.0 µs   naive 1.01 ms    naive/ours 5.1x
+rebuild/10000     ours 4.63 ms    naive 14.7 ms    naive/ours 3.2x
+rebuild/100000    ours 55.8 ms    naive 277.0 ms   naive/ours 5.0x
+rebuild/1000000   ours 1.41 s     naive not run
+```
+*/
+
 use std::hint::black_box;
 use std::time::Duration;
 
@@ -49,7 +60,7 @@ criterion_group! {
     config = Criterion::default()
         .without_plots()
         .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(3))
+        .measurement_time(Duration::from_secs(2))
         .sample_size(20);
     targets = rebuild
 }

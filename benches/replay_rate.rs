@@ -2,26 +2,43 @@
 //! the naive store and tree as a baseline measured in the same run.
 //!
 //! Writes 2,000,000 trials (z-up / z-approach, attributes a_x, a_y, the
-//! finger jammed halfway, as in §3.1 but a thousand times longer) and 1000
+//! finger jammed halfway, as in §3.1 but five hundred times longer) and 1000
 //! query objects as S.csv and Q.csv in a temporary directory, then:
 //!
 //! 1. runs the `darling` binary itself, `darling replay --every 100000`
-//!    (20 rounds of 1000 predictions), output to a file; the wall time of the
-//!    whole process — CSV parsing and validation, learning, printing — is the
-//!    end-to-end rate. The binary is the one Cargo builds for this bench
-//!    with the same profile (`CARGO_BIN_EXE_darling`, set for benches as for
-//!    integration tests), so the rate never comes from a stale or debug
-//!    build;
-//! 2. splits that time in-process along the path the command takes:
-//!    `read_stream` (parse and validate), then `Learner::observe_and_rebuild`
-//!    for every trial;
-//! 3. runs the baseline — [`NaiveStore`] forgetting plus a [`NaiveTree`]
-//!    rebuilt every 100 observations — and the optimised learner on the same
-//!    first 200,000 trials (the naive store sorts every distance on every
-//!    observation; the whole stream would take minutes).
+//!    (20 rounds of 1000 predictions), output to a file. The whole process —
+//!    CSV parsing and validation, learning, printing — is timed. The binary
+//!    is the one Cargo builds for this bench with the same profile
+//!    (`CARGO_BIN_EXE_darling`, set for benches as for integration tests), so
+//!    the rate never comes from a stale or debug build of the command;
+//! 2. times `read_stream` alone in-process, the parsing and validation part
+//!    of that path;
+//! 3. runs the optimised learner (`Learner::observe_and_rebuild`) and the
+//!    baseline — [`NaiveStore`] forgetting plus a [`NaiveTree`] rebuilt every
+//!    100 observations — on the same first 50,000 trials (the naive store
+//!    sorts every distance on every observation; the whole stream would take
+//!    minutes).
+//!
+//! Every rate is given per wall-clock second and per CPU second (user +
+//! system time of the process or thread, from `/proc`, in 10 ms ticks). On
+//! a shared virtual machine the two differ by the time the CPU was taken
+//! away; CPU seconds are the steadier measure of the code itself.
 //!
 //! `DARLING_REPLAY_TRIALS` overrides the stream length. Run with
 //! `cargo bench --features test-utils --bench replay_rate`.
+
+/*
+## 2026-12-13, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 25 % steal), rustc 1.95.0
+
+```
+darling replay, end to end (2,000,000)   107,324 obs/s wall   195,122 obs/s CPU
+  read_stream alone                      273,724 obs/s wall   809,717 obs/s CPU
+first 50,000 trials, learning only:
+  ours (Learner)                          85,749 obs/s wall   238,095 obs/s CPU
+  naive store + naive tree                 4,375 obs/s wall    12,285 obs/s CPU
+  ours / naive: 19.6x per wall second, 19.4x per CPU second
+```
+*/
 
 use std::error::Error;
 use std::fs::File;
@@ -39,8 +56,9 @@ use darling_grasp::test_utils::{
 const TRIALS: usize = 2_000_000;
 const QUERIES: usize = 1000;
 const ROUNDS: usize = 20;
-const BASELINE_TRIALS: usize = 200_000;
-const RUNS: usize = 3;
+const BASELINE_TRIALS: usize = 50_000;
+/// Clock ticks per second of the `/proc` CPU times (`getconf CLK_TCK`).
+const TICKS_PER_SECOND: f64 = 100.0;
 
 fn main() -> Result<(), Box<dyn Error>> {
     let trials = match std::env::var("DARLING_REPLAY_TRIALS") {
@@ -52,65 +70,117 @@ fn main() -> Result<(), Box<dyn Error>> {
     let dir = tempfile::tempdir()?;
     let s_csv = dir.path().join("S.csv");
     let q_csv = dir.path().join("Q.csv");
+    let out_csv = dir.path().join("out.csv");
     write_csv(&s_csv, |w| stream.write_stream_csv(w, &GRIPPER_ATTRIBUTES))?;
     write_csv(&q_csv, |w| queries.write_queries_csv(w, &GRIPPER_ATTRIBUTES))?;
     let every = (trials / ROUNDS).max(1);
 
     let exe = Path::new(env!("CARGO_BIN_EXE_darling"));
     println!(
-        "replay_rate: {trials} trials, {QUERIES} queries, --every {every}; binary {}",
+        "replay_rate: {trials} trials, {QUERIES} queries, --every {every}; {}",
         exe.display()
     );
-    let mut times = Vec::with_capacity(RUNS);
-    for _ in 0..RUNS {
-        times.push(run_replay(
-            exe,
-            &s_csv,
-            &q_csv,
-            every,
-            &dir.path().join("out.csv"),
-        )?);
-    }
-    let rows = BufReader::new(File::open(dir.path().join("out.csv"))?)
-        .lines()
-        .count();
+    let replay = run_replay(exe, &s_csv, &q_csv, every, &out_csv)?;
+    let rows = BufReader::new(File::open(&out_csv)?).lines().count();
     assert_eq!(
         rows,
         1 + (trials / every) * QUERIES,
         "darling replay printed every round"
     );
-    times.sort_by(f64::total_cmp);
-    let t = times[RUNS / 2];
-    println!(
-        "darling replay, end to end:   {:>10.0} obs/s  ({t:.3} s, median of {RUNS}: {times:.3?})",
-        trials as f64 / t
-    );
+    report("darling replay, end to end", trials, replay);
 
-    let started = Instant::now();
+    let parse = Timed::start();
     let parsed = read_stream(BufReader::new(File::open(&s_csv)?), "S.csv")?;
-    let parse = started.elapsed().as_secs_f64();
-    let params = LearnerValidParams::default();
-    let (learn, stored) = learn_ours(&parsed.locations, &parsed.successes, &params);
-    println!(
-        "  of which read_stream:       {:>10.0} obs/s  ({parse:.3} s)",
-        trials as f64 / parse
-    );
-    println!(
-        "  of which learning:          {:>10.0} obs/s  ({learn:.3} s, {stored} exemplars stored at the end)",
-        trials as f64 / learn
-    );
+    report("  read_stream alone", trials, parse.stop());
+    assert_eq!(parsed.len(), trials);
 
+    let params = LearnerValidParams::default();
     let n = BASELINE_TRIALS.min(trials);
-    let prefix = &stream.locations[..2 * n];
-    let (ours, _) = learn_ours(prefix, &stream.successes[..n], &params);
+    let (ours, ours_stored) = learn_ours(&stream, n, &params);
     let (naive, naive_stored) = learn_naive(&stream, n, &params);
     println!(
-        "first {n} trials, learning only: ours {:.0} obs/s, naive {:.0} obs/s ({naive_stored} stored): ours/naive = {:.1}x",
-        n as f64 / ours,
-        n as f64 / naive,
-        naive / ours
+        "first {n} trials, learning only ({ours_stored} and {naive_stored} exemplars stored at the end):"
+    );
+    report("  ours (Learner)", n, ours);
+    report("  naive store + naive tree", n, naive);
+    println!(
+        "  ours / naive: {:.1}x per wall second, {:.1}x per CPU second",
+        naive.wall / ours.wall,
+        naive.cpu / ours.cpu
     );
     Ok(())
+}
+
+/// Wall and CPU seconds of one measured step.
+#[derive(Debug, Clone, Copy)]
+struct Times {
+    wall: f64,
+    cpu: f64,
+}
+
+struct Timed {
+    wall: Instant,
+    cpu: f64,
+}
+
+impl Timed {
+    fn start() -> Self {
+        Timed {
+            wall: Instant::now(),
+            cpu: cpu_seconds(CpuOf::ThisThread),
+        }
+    }
+
+    fn stop(self) -> Times {
+        Times {
+            wall: self.wall.elapsed().as_secs_f64(),
+            cpu: cpu_seconds(CpuOf::ThisThread) - self.cpu,
+        }
+    }
+}
+
+fn report(what: &str, n: usize, t: Times) {
+    println!(
+        "{what:<32} {:>9.0} obs/s wall ({:.3} s), {:>9.0} obs/s CPU ({:.2} s)",
+        n as f64 / t.wall,
+        t.wall,
+        n as f64 / t.cpu,
+        t.cpu
+    );
+}
+
+#[derive(Clone, Copy)]
+enum CpuOf {
+    ThisThread,
+    WaitedChildren,
+}
+
+/// User + system CPU seconds from `/proc` (NaN where it cannot be read, so
+/// the wall-clock figures still print on other systems).
+fn cpu_seconds(of: CpuOf) -> f64 {
+    let (path, fields) = match of {
+        CpuOf::ThisThread => ("/proc/thread-self/stat", [14, 15]),
+        CpuOf::WaitedChildren => ("/proc/self/stat", [16, 17]),
+    };
+    let Ok(stat) = std::fs::read_to_string(path) else {
+        return f64::NAN;
+    };
+    // Fields are 1-based; the second field (the command name) may hold
+    // spaces, so count from the field after its closing parenthesis (field 3).
+    let Some((_, rest)) = stat.rsplit_once(')') else {
+        return f64::NAN;
+    };
+    let values: Vec<&str> = rest.split_whitespace().collect();
+    fields
+        .iter()
+        .map(|&f| {
+            values
+                .get(f - 3)
+                .and_then(|v| v.parse::<f64>().ok())
+                .unwrap_or(f64::NAN)
+        })
+        .sum::<f64>()
+        / TICKS_PER_SECOND
 }
 
 fn write_csv(
@@ -122,8 +192,9 @@ fn write_csv(
     w.flush()
 }
 
-/// Wall time of one `darling replay` process, output to `out`.
-fn run_replay(exe: &Path, s: &Path, q: &Path, every: usize, out: &Path) -> Result<f64, Box<dyn Error>> {
+/// Wall time and CPU time of one `darling replay` process, output to `out`.
+fn run_replay(exe: &Path, s: &Path, q: &Path, every: usize, out: &Path) -> Result<Times, Box<dyn Error>> {
+    let cpu_before = cpu_seconds(CpuOf::WaitedChildren);
     let started = Instant::now();
     let status = Command::new(exe)
         .arg("replay")
@@ -135,36 +206,42 @@ fn run_replay(exe: &Path, s: &Path, q: &Path, every: usize, out: &Path) -> Resul
         .arg(every.to_string())
         .stdout(Stdio::from(File::create(out)?))
         .status()?;
-    let t = started.elapsed().as_secs_f64();
+    let wall = started.elapsed().as_secs_f64();
     if !status.success() {
         return Err(format!("darling replay failed: {status}").into());
     }
-    Ok(t)
+    Ok(Times {
+        wall,
+        cpu: cpu_seconds(CpuOf::WaitedChildren) - cpu_before,
+    })
 }
 
-/// Seconds to learn the stream with the optimised learner, and the final store size.
-fn learn_ours(locations: &[f64], successes: &[bool], params: &LearnerValidParams) -> (f64, usize) {
+/// Times learning the first `n` trials with the optimised learner; returns
+/// the final store size too.
+fn learn_ours(stream: &Sample, n: usize, params: &LearnerValidParams) -> (Times, usize) {
     let mut learner = Learner::new(2, params.clone()).expect("two attributes");
-    let started = Instant::now();
-    for (p, &s) in locations.chunks_exact(2).zip(successes) {
-        learner.observe_and_rebuild(p, s).expect("valid point");
+    let timed = Timed::start();
+    for i in 0..n {
+        learner
+            .observe_and_rebuild(stream.location(i), stream.successes[i])
+            .expect("valid point");
     }
-    (started.elapsed().as_secs_f64(), learner.len())
+    (timed.stop(), learner.len())
 }
 
-/// Seconds to learn the first `n` trials with the naive store, rebuilding a
-/// naive tree on the same schedule, and the final store size.
-fn learn_naive(stream: &Sample, n: usize, params: &LearnerValidParams) -> (f64, usize) {
+/// Times learning the first `n` trials with the naive store, rebuilding a
+/// naive tree on the learner's schedule; returns the final store size too.
+fn learn_naive(stream: &Sample, n: usize, params: &LearnerValidParams) -> (Times, usize) {
     let mut store = NaiveStore::new(2);
     let mut tree = None;
-    let started = Instant::now();
+    let timed = Timed::start();
     for i in 0..n {
         store.observe(stream.location(i), stream.successes[i], params);
         if (i + 1) % params.rebuild_every().get() == 0 {
             tree = Some(NaiveTree::build(&store.training_set(), params));
         }
     }
-    let t = started.elapsed().as_secs_f64();
+    let t = timed.stop();
     assert!(tree.is_some() || n < params.rebuild_every().get());
     (t, store.len())
 }
