@@ -16,7 +16,9 @@ use std::cmp::Ordering;
 use std::collections::BinaryHeap;
 
 /// Largest bucket before it is split in two.
-const BUCKET_MAX: usize = 24;
+const BUCKET_MAX: usize = 12;
+/// Up to this many neighbours the best set is a sorted array; beyond, a heap.
+const SORTED_MAX: usize = 64;
 /// Changes tolerated before a balanced rebuild, at least.
 const MIN_REBUILD_CHANGES: usize = 256;
 const NOT_INDEXED: u32 = u32::MAX;
@@ -75,6 +77,56 @@ pub(crate) struct NeighbourIndex {
     len: usize,
     changes: usize,
     heap: BinaryHeap<Neighbour>,
+    offsets: Vec<f64>,
+}
+
+/// The best candidates so far: the m nearest seen, ordered.
+enum Best<'a> {
+    Sorted(&'a mut Vec<Neighbour>, usize),
+    Heap(&'a mut BinaryHeap<Neighbour>, usize),
+}
+
+impl Best<'_> {
+    fn full(&self) -> bool {
+        match self {
+            Best::Sorted(v, m) => v.len() >= *m,
+            Best::Heap(h, m) => h.len() >= *m,
+        }
+    }
+
+    /// Squared distance a candidate must not exceed to be kept.
+    fn bound(&self) -> f64 {
+        if !self.full() {
+            return f64::INFINITY;
+        }
+        match self {
+            Best::Sorted(v, _) => v.last().map_or(f64::INFINITY, |n| n.d2),
+            Best::Heap(h, _) => h.peek().map_or(f64::INFINITY, |n| n.d2),
+        }
+    }
+
+    fn offer(&mut self, candidate: Neighbour) {
+        match self {
+            Best::Sorted(v, m) => {
+                if v.len() >= *m && candidate >= *v.last().expect("m > 0") {
+                    return;
+                }
+                let at = v.partition_point(|n| *n < candidate);
+                if v.len() >= *m {
+                    v.pop();
+                }
+                v.insert(at, candidate);
+            }
+            Best::Heap(h, m) => {
+                if h.len() < *m {
+                    h.push(candidate);
+                } else if candidate < *h.peek().expect("m > 0") {
+                    h.pop();
+                    h.push(candidate);
+                }
+            }
+        }
+    }
 }
 
 impl NeighbourIndex {
@@ -98,7 +150,9 @@ impl NeighbourIndex {
             for &s in slots.iter() {
                 self.set_bucket(s, id);
             }
-            self.nodes[id] = INode::Bucket(slots.to_vec());
+            let mut items = Vec::with_capacity(BUCKET_MAX + 1);
+            items.extend_from_slice(slots);
+            self.nodes[id] = INode::Bucket(items);
             return;
         };
         let left = self.nodes.len();
@@ -193,28 +247,38 @@ impl NeighbourIndex {
         if m == 0 || self.nodes.is_empty() {
             return;
         }
-        let mut heap = std::mem::take(&mut self.heap);
-        heap.clear();
-        self.search(points, 0, query, m, &mut heap);
-        out.extend(heap.drain());
-        out.sort_unstable();
-        self.heap = heap;
+        let mut offsets = std::mem::take(&mut self.offsets);
+        offsets.clear();
+        offsets.resize(query.len(), 0.0);
+        if m <= SORTED_MAX {
+            let mut best = Best::Sorted(out, m);
+            self.search(points, 0, query, &mut offsets, &mut best);
+        } else {
+            let mut heap = std::mem::take(&mut self.heap);
+            heap.clear();
+            self.search(points, 0, query, &mut offsets, &mut Best::Heap(&mut heap, m));
+            out.extend(heap.drain());
+            out.sort_unstable();
+            self.heap = heap;
+        }
+        self.offsets = offsets;
     }
 
-    fn search(&self, points: &impl Points, id: usize, q: &[f64], m: usize, heap: &mut BinaryHeap<Neighbour>) {
+    /// Depth-first search; the squared distance from the query to a
+    /// cell, as bounded by the split planes crossed so far (`offsets`
+    /// holds the per-dimension part), so a far cell is skipped as soon as it
+    /// cannot hold anything at least as near as the current m-th neighbour.
+    fn search(&self, points: &impl Points, id: usize, q: &[f64], offsets: &mut [f64], best: &mut Best<'_>) {
         match &self.nodes[id] {
             INode::Bucket(items) => {
                 for &slot in items {
-                    let candidate = Neighbour {
-                        d2: squared_distance(q, points.point(slot)),
-                        id: points.id(slot),
-                        slot,
-                    };
-                    if heap.len() < m {
-                        heap.push(candidate);
-                    } else if candidate < *heap.peek().expect("m > 0") {
-                        heap.pop();
-                        heap.push(candidate);
+                    let d2 = squared_distance(q, points.point(slot));
+                    if d2 <= best.bound() {
+                        best.offer(Neighbour {
+                            d2,
+                            id: points.id(slot),
+                            slot,
+                        });
                     }
                 }
             }
@@ -224,13 +288,20 @@ impl NeighbourIndex {
                 left,
                 right,
             } => {
-                let diff = q[dim as usize] - threshold;
+                let d = dim as usize;
+                let diff = q[d] - threshold;
                 let (near, far) = if diff < 0.0 { (left, right) } else { (right, left) };
-                self.search(points, near as usize, q, m, heap);
-                let worst = heap.peek().map_or(f64::INFINITY, |n| n.d2);
-                if heap.len() < m || diff * diff <= worst {
-                    self.search(points, far as usize, q, m, heap);
+                self.search(points, near as usize, q, offsets, best);
+                let old = offsets[d];
+                offsets[d] = diff;
+                // Summed afresh in dimension order, like `squared_distance`:
+                // each term is at most the matching term of any point in the
+                // far cell, so rounding can never prune a true neighbour.
+                let far_rd: f64 = offsets.iter().map(|o| o * o).sum();
+                if far_rd <= best.bound() {
+                    self.search(points, far as usize, q, offsets, best);
                 }
+                offsets[d] = old;
             }
         }
     }

@@ -10,8 +10,18 @@ pub(super) struct Builder<'a> {
     set: &'a TrainingSet,
     params: &'a LearnerValidParams,
     tree: DarlingTree,
+    /// Reused buffers, so a build allocates per tree rather than per node.
     scratch: Vec<u32>,
+    /// Bucket starts of the 2^k splits being labelled, used as a stack.
+    starts: Vec<usize>,
+    /// (ordered coordinate bits, exemplar) pairs for median selection.
+    keys: Vec<(u64, u32)>,
+    lower: Vec<f64>,
+    upper: Vec<f64>,
 }
+
+/// At most this many dimensions are halved by one 2^k split (checked in params).
+const SPLIT_DIMS: usize = crate::core::params::MAX_SPLIT_DIMS_LIMIT;
 
 impl<'a> Builder<'a> {
     pub(super) fn new(set: &'a TrainingSet, params: &'a LearnerValidParams) -> Self {
@@ -28,47 +38,58 @@ impl<'a> Builder<'a> {
                 kd_leaves: Vec::with_capacity(leaves_hint),
                 exemplars: set.len(),
             },
-            scratch: Vec::new(),
+            scratch: Vec::with_capacity(set.len()),
+            starts: Vec::new(),
+            keys: Vec::with_capacity(set.len()),
+            lower: vec![0.0; dims],
+            upper: vec![0.0; dims],
         }
     }
 
     pub(super) fn finish(mut self) -> DarlingTree {
         let n = u32::try_from(self.set.len()).expect("a training set holds fewer than 2^32 exemplars");
         let mut idx: Vec<u32> = (0..n).collect();
-        let (lower, upper) = self.extent(&idx);
-        let root = self.push_node(&lower, &upper);
-        self.kd(root, &mut idx);
+        self.extent(&idx);
+        if idx.is_empty() {
+            self.lower.fill(0.0);
+            self.upper.fill(0.0);
+        }
+        self.tree.bounds.extend_from_slice(&self.lower);
+        self.tree.bounds.extend_from_slice(&self.upper);
+        self.tree.nodes.push(Node::Leaf(EMPTY));
+        self.kd(0, &mut idx);
         self.tree
     }
 
-    /// Per-dimension [min, max] of the exemplars in `idx` (zeros when empty).
-    fn extent(&self, idx: &[u32]) -> (Vec<f64>, Vec<f64>) {
-        let dims = self.set.dims();
-        if idx.is_empty() {
-            return (vec![0.0; dims], vec![0.0; dims]);
-        }
-        let mut lower = vec![f64::INFINITY; dims];
-        let mut upper = vec![f64::NEG_INFINITY; dims];
+    /// Per-dimension [min, max] of the exemplars in `idx`, into `self.lower/upper`.
+    fn extent(&mut self, idx: &[u32]) {
+        self.lower.fill(f64::INFINITY);
+        self.upper.fill(f64::NEG_INFINITY);
         for &i in idx {
-            for (d, &v) in self.set.location(i as usize).iter().enumerate() {
-                lower[d] = lower[d].min(v);
-                upper[d] = upper[d].max(v);
+            let p = self.set.location(i as usize);
+            for ((lo, hi), &v) in self.lower.iter_mut().zip(self.upper.iter_mut()).zip(p) {
+                *lo = lo.min(v);
+                *hi = hi.max(v);
             }
         }
-        (lower, upper)
     }
 
-    /// Appends a node (a placeholder leaf) with the given box; returns its id.
-    fn push_node(&mut self, lower: &[f64], upper: &[f64]) -> usize {
-        self.tree.bounds.extend_from_slice(lower);
-        self.tree.bounds.extend_from_slice(upper);
+    /// Appends a node whose box is a copy of `parent`'s; returns its id.
+    fn push_child(&mut self, parent: usize) -> usize {
+        let width = 2 * self.tree.dims;
+        self.tree
+            .bounds
+            .extend_from_within(parent * width..(parent + 1) * width);
         self.tree.nodes.push(Node::Leaf(EMPTY));
         self.tree.nodes.len() - 1
     }
 
-    fn node_box(&self, id: usize) -> (Vec<f64>, Vec<f64>) {
-        let r = self.tree.region(id);
-        (r.lower.to_vec(), r.upper.to_vec())
+    fn set_lower(&mut self, id: usize, dim: usize, value: f64) {
+        self.tree.bounds[id * 2 * self.tree.dims + dim] = value;
+    }
+
+    fn set_upper(&mut self, id: usize, dim: usize, value: f64) {
+        self.tree.bounds[id * 2 * self.tree.dims + self.tree.dims + dim] = value;
     }
 
     /// Density adaptation: split at the median of the widest spread while the
@@ -83,14 +104,12 @@ impl<'a> Builder<'a> {
             self.tree.kd_leaves.push((id as u32, idx.len() as u32));
             return self.label(id, idx, 0);
         };
-        let n_left = partition(idx, |i| self.set.coordinate(i as usize, dim) < threshold);
-        let (lower, upper) = self.node_box(id);
-        let mut left_upper = upper.clone();
-        left_upper[dim] = threshold;
-        let mut right_lower = lower.clone();
-        right_lower[dim] = threshold;
-        let left = self.push_node(&lower, &left_upper);
-        let right = self.push_node(&right_lower, &upper);
+        let set = self.set;
+        let n_left = partition(idx, |i| set.coordinate(i as usize, dim) < threshold);
+        let left = self.push_child(id);
+        self.set_upper(left, dim, threshold);
+        let right = self.push_child(id);
+        self.set_lower(right, dim, threshold);
         self.tree.nodes[id] = Node::Kd {
             dim: dim as u32,
             threshold,
@@ -104,20 +123,29 @@ impl<'a> Builder<'a> {
 
     /// The dimension of greatest spread (ties: lowest index) and the median
     /// threshold, or `None` when all exemplars coincide.
-    fn choose_kd_split(&self, idx: &mut [u32]) -> Option<(usize, f64)> {
-        let (lower, upper) = self.extent(idx);
+    fn choose_kd_split(&mut self, idx: &mut [u32]) -> Option<(usize, f64)> {
+        self.extent(idx);
+        let spread = |d: usize| self.upper[d] - self.lower[d];
         let mut dim = 0;
-        for d in 1..lower.len() {
-            if upper[d] - lower[d] > upper[dim] - lower[dim] {
+        for d in 1..self.lower.len() {
+            if spread(d) > spread(dim) {
                 dim = d;
             }
         }
-        if upper[dim] - lower[dim] <= 0.0 {
+        if spread(dim) <= 0.0 {
             return None;
         }
-        let coord = |i: u32| self.set.coordinate(i as usize, dim);
+        let set = self.set;
+        let coord = |i: u32| set.coordinate(i as usize, dim);
         let half = idx.len() / 2;
-        idx.select_nth_unstable_by(half, |&a, &b| coord(a).total_cmp(&coord(b)));
+        // Selecting on integer keys rather than through an indirect float
+        // comparison makes the median search several times cheaper.
+        self.keys.clear();
+        self.keys.extend(idx.iter().map(|&i| (ordered_bits(coord(i)), i)));
+        self.keys.select_nth_unstable(half);
+        for (slot, &(_, i)) in idx.iter_mut().zip(&self.keys) {
+            *slot = i;
+        }
         let above = coord(idx[half]);
         let below = idx[..half]
             .iter()
@@ -154,11 +182,11 @@ impl<'a> Builder<'a> {
         if interval.upper < self.params.p_max() {
             return self.tree.nodes[id] = leaf(false);
         }
-        let dims = self.quad_dims(id);
-        if n < 2 || depth >= self.params.max_depth() || dims.is_empty() {
+        let (dims, count) = self.quad_dims(id);
+        if n < 2 || depth >= self.params.max_depth() || count == 0 {
             return self.tree.nodes[id] = leaf(2 * x > n);
         }
-        self.quad(id, idx, &dims, depth);
+        self.quad(id, idx, &dims[..count], depth);
     }
 
     /// The dimensions a 2^k split of region `id` halves: all those of positive
@@ -167,40 +195,43 @@ impl<'a> Builder<'a> {
     /// Halving every dimension of a k > 4 region makes 2^k children, most of
     /// them empty; halving only the widest keeps the children few while still
     /// shrinking the region's longest sides first, as a k-D split would.
-    fn quad_dims(&self, id: usize) -> Vec<u8> {
+    fn quad_dims(&self, id: usize) -> ([u8; SPLIT_DIMS], usize) {
         let r = self.tree.region(id);
-        let mut dims: Vec<u8> = (0..self.set.dims())
-            .filter(|&d| r.upper[d] > r.lower[d])
-            .map(|d| d as u8)
-            .collect();
+        let width = |d: usize| r.upper[d] - r.lower[d];
         let limit = self.params.max_split_dims().get();
-        if dims.len() > limit {
-            let width = |d: u8| r.upper[d as usize] - r.lower[d as usize];
-            dims.sort_by(|&a, &b| width(b).total_cmp(&width(a)).then(a.cmp(&b)));
-            dims.truncate(limit);
-            dims.sort_unstable();
+        let mut chosen = [0u8; SPLIT_DIMS];
+        let mut count = 0;
+        // Selection by repeated maximum: `limit` is at most 8.
+        while count < limit {
+            let best = (0..self.tree.dims)
+                .filter(|&d| width(d) > 0.0 && !chosen[..count].contains(&(d as u8)))
+                .max_by(|&a, &b| width(a).total_cmp(&width(b)).then(b.cmp(&a)));
+            let Some(d) = best else { break };
+            chosen[count] = d as u8;
+            count += 1;
         }
-        dims
+        chosen[..count].sort_unstable();
+        (chosen, count)
     }
 
     fn quad(&mut self, id: usize, idx: &mut [u32], dims: &[u8], depth: u32) {
-        let (lower, upper) = self.node_box(id);
-        let mids: Vec<f64> = dims
-            .iter()
-            .map(|&d| midpoint(lower[d as usize], upper[d as usize]))
-            .collect();
+        let region = self.tree.region(id);
+        let mut mids = [0.0f64; SPLIT_DIMS];
+        for (mid, &d) in mids.iter_mut().zip(dims) {
+            *mid = midpoint(region.lower[d as usize], region.upper[d as usize]);
+        }
+        let mids = &mids[..dims.len()];
         let children = 1usize << dims.len();
         let first_child = self.tree.nodes.len();
         for code in 0..children {
-            let (mut lo, mut hi) = (lower.clone(), upper.clone());
-            for (bit, (&d, &mid)) in dims.iter().zip(&mids).enumerate() {
+            let child = self.push_child(id);
+            for (bit, (&d, &mid)) in dims.iter().zip(mids).enumerate() {
                 if code >> bit & 1 == 1 {
-                    lo[d as usize] = mid;
+                    self.set_lower(child, d as usize, mid);
                 } else {
-                    hi[d as usize] = mid;
+                    self.set_upper(child, d as usize, mid);
                 }
             }
-            self.push_node(&lo, &hi);
         }
         self.tree.nodes[id] = Node::Quad {
             dims_start: self.tree.split_dims.len() as u32,
@@ -212,18 +243,28 @@ impl<'a> Builder<'a> {
         let code_of = |i: u32| {
             let p = set.location(i as usize);
             dims.iter()
-                .zip(&mids)
+                .zip(mids)
                 .enumerate()
                 .fold(0usize, |c, (bit, (&d, &mid))| {
                     c | (usize::from(p[d as usize] >= mid) << bit)
                 })
         };
-        let starts = counting_sort(idx, children, code_of, &mut self.scratch);
+        let base = self.starts.len();
+        self.starts.resize(base + 2 * (children + 1), 0);
+        let (starts, next) = self.starts[base..].split_at_mut(children + 1);
+        counting_sort(idx, starts, next, code_of, &mut self.scratch);
         for code in 0..children {
-            let range = starts[code]..starts[code + 1];
+            let range = self.starts[base + code]..self.starts[base + code + 1];
             self.label(first_child + code, &mut idx[range], depth + 1);
         }
+        self.starts.truncate(base);
     }
+}
+
+/// Maps a float to an integer with the same order as `f64::total_cmp`.
+fn ordered_bits(v: f64) -> u64 {
+    let bits = v.to_bits();
+    if bits >> 63 == 1 { !bits } else { bits | (1 << 63) }
 }
 
 const EMPTY: Label = Label {
@@ -272,29 +313,30 @@ fn partition(idx: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
     n
 }
 
-/// Stable counting sort of `idx` by `code`; returns the start of each bucket
-/// (plus the end).
+/// Stable counting sort of `idx` by `code`; fills `starts` with the start of
+/// each bucket plus the end (`starts.len()` = buckets + 1); `next` is
+/// working space of the same length.
 fn counting_sort(
     idx: &mut [u32],
-    buckets: usize,
+    starts: &mut [usize],
+    next: &mut [usize],
     code: impl Fn(u32) -> usize,
     scratch: &mut Vec<u32>,
-) -> Vec<usize> {
-    let mut starts = vec![0usize; buckets + 1];
+) {
+    starts.fill(0);
     for &i in idx.iter() {
         starts[code(i) + 1] += 1;
     }
-    for b in 0..buckets {
-        starts[b + 1] += starts[b];
+    for b in 1..starts.len() {
+        starts[b] += starts[b - 1];
     }
-    let mut next = starts.clone();
     scratch.clear();
     scratch.resize(idx.len(), 0);
+    next.copy_from_slice(starts);
     for &i in idx.iter() {
         let c = code(i);
         scratch[next[c]] = i;
         next[c] += 1;
     }
     idx.copy_from_slice(scratch);
-    starts
 }
