@@ -5,6 +5,7 @@
 
 mod learning_args;
 mod replay;
+mod simulate;
 
 use std::process::ExitCode;
 
@@ -22,12 +23,15 @@ struct Cli {
 enum Command {
     /// Learn a logged trial stream and print predictions on query points.
     Replay(replay::ReplayArgs),
+    /// Run the paper's jammed-finger experiment (§3.1) and write its figures.
+    Simulate(simulate::SimulateArgs),
 }
 
 fn main() -> ExitCode {
     let cli = Cli::parse();
     let result = match &cli.command {
         Command::Replay(args) => replay::run(args),
+        Command::Simulate(args) => simulate::run(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
