@@ -52,6 +52,11 @@ impl ReplyGate {
         matches!(gid.to_bytes16()[15], 0x04 | 0x07)
     }
 
+    /// Whether a response to `id` can go out at once (no wait needed).
+    pub fn is_ready(&self, id: RmwRequestId) -> bool {
+        !Self::is_reader(id.writer_gid) || self.ready.borrow().contains(&id.writer_gid)
+    }
+
     /// Waits until the reply reader of the request `id` is discovered.
     /// Returns how long it waited.
     ///

@@ -254,6 +254,13 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
                     if response.status != GraspFeasibilityResponse::STATUS_OK {
                         log::warn!("feasibility request refused: {}", response.message);
                     }
+                    if gate.is_ready(id) {
+                        // Known client: answer inline, without a task hop.
+                        if let Err(e) = server.async_send_response(id, response).await {
+                            log::warn!("cannot send a feasibility response: {e:?}");
+                        }
+                        continue;
+                    }
                     let server = Rc::clone(&server);
                     let gate = gate.clone();
                     tokio::task::spawn_local(async move {
@@ -294,7 +301,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     drop(diagnostics);
     drop(server);
     drop(shared);
-    node.stop_spinner();
+    // Dropping the node stops its spinner.
     tokio::time::sleep(std::time::Duration::from_millis(100)).await;
     drop(node);
     drop(context);
