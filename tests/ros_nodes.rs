@@ -3,9 +3,9 @@
 //! after a jam, remapping and parameter files take effect, bad input gets
 //! error statuses.
 //!
-//! DDS tests need a private network namespace; run them through
-//! `scripts/ros_test.sh`, which provides one. Outside it they fail with that
-//! advice instead of flooding the host network.
+//! Each DDS test runs in a private network namespace (see
+//! [`run_in_private_netns`]), so plain `cargo test` works as root, and
+//! `scripts/ros_test.sh` runs them all in one namespace.
 
 use std::io::Write as _;
 use std::net::{IpAddr, Ipv4Addr};
@@ -22,7 +22,7 @@ use ros2_client::{
 const LEARNER: &str = env!("CARGO_BIN_EXE_feasibility_node");
 const GRIPPER: &str = env!("CARGO_BIN_EXE_gripper_sim_node");
 
-fn require_private_netns() {
+fn in_private_netns() -> bool {
     let dev = std::fs::read_to_string("/proc/net/dev").expect("/proc/net/dev");
     let interfaces: Vec<&str> = dev
         .lines()
@@ -30,12 +30,36 @@ fn require_private_netns() {
         .filter_map(|l| l.split(':').next())
         .map(str::trim)
         .collect();
-    assert_eq!(
-        interfaces,
-        ["lo"],
-        "these tests start DDS participants: run them through scripts/ros_test.sh, \
-         which puts them in a private network namespace"
+    interfaces == ["lo"]
+}
+
+/// DDS tests must not flood the host network, nor see each other's traffic:
+/// each runs in a private network namespace with only loopback. Already in
+/// one (as under `scripts/ros_test.sh`), this returns true and the test runs
+/// here. Otherwise the test binary re-runs just this test under `unshare -n`
+/// (needs root), checks that it passed, and returns false.
+fn run_in_private_netns(test: &str) -> bool {
+    if in_private_netns() {
+        return true;
+    }
+    let exe = std::env::current_exe().expect("test executable");
+    let out = Command::new("unshare")
+        .args(["-n", "sh", "-c", "ip link set lo up && ip link set lo multicast on && exec \"$0\" \"$@\""])
+        .arg(&exe)
+        .args(["--exact", test, "--nocapture", "--test-threads", "1"])
+        .output()
+        .unwrap_or_else(|e| {
+            panic!("cannot run `unshare -n` ({e}): these tests need util-linux, iproute2 and root, or scripts/ros_test.sh")
+        });
+    assert!(
+        out.status.success(),
+        "{test} failed inside its private network namespace ({}); if unshare was refused, \
+         run as root or through scripts/ros_test.sh\n--- stdout\n{}\n--- stderr\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
     );
+    false
 }
 
 /// A node process that is interrupted (SIGINT) when dropped.
@@ -254,7 +278,9 @@ fn bad_command_lines_exit_2_with_a_reason() {
 
 #[test]
 fn trials_flow_and_the_map_adapts_after_a_jam() {
-    require_private_netns();
+    if !run_in_private_netns("trials_flow_and_the_map_adapts_after_a_jam") {
+        return;
+    }
     let dir = tempfile::tempdir().expect("tempdir");
     let learner = Proc::spawn(LEARNER, "feasibility_node", 91, &[]);
     let plot = format!("plot_dir:={}", dir.path().display());
@@ -317,7 +343,9 @@ fn trials_flow_and_the_map_adapts_after_a_jam() {
 
 #[test]
 fn remapping_and_parameter_files_take_effect() {
-    require_private_netns();
+    if !run_in_private_netns("remapping_and_parameter_files_take_effect") {
+        return;
+    }
     let mut file = tempfile::NamedTempFile::new().expect("temp file");
     write!(
         file,
@@ -376,7 +404,9 @@ fn remapping_and_parameter_files_take_effect() {
 
 #[test]
 fn bad_requests_get_statuses_and_bad_outcomes_are_survived() {
-    require_private_netns();
+    if !run_in_private_netns("bad_requests_get_statuses_and_bad_outcomes_are_survived") {
+        return;
+    }
     let mut learner = Proc::spawn(LEARNER, "feasibility_node", 93, &[]);
     run_local(async {
         let mut t = TestNode::new(93);
