@@ -145,10 +145,19 @@ def test_outcomes_and_error_can_be_echoed(learner, rclpy_node, ros_env, tmp_path
         assert spin_until(rclpy_node, lambda: len(outcomes) >= 20 and len(errors) >= 2, 30), (
             f"echoed {len(outcomes)} outcomes, {len(errors)} errors\n{gripper.text()}"
         )
+        from std_srvs.srv import SetBool
+
+        jam = rclpy_node.create_client(SetBool, "/gripper_sim/jam")
+        reply = call(rclpy_node, jam, SetBool.Request(data=True))
+        assert reply.success and "jammed at trial" in reply.message, reply
     finally:
-        gripper.stop()
+        rc = gripper.stop()
         rclpy_node.destroy_subscription(s1)
         rclpy_node.destroy_subscription(s2)
+    assert rc == 0, gripper.text()
+    # SIGINT leaves the graph at once, not after a discovery lease runs out.
+    gone = spin_until(rclpy_node, lambda: ("gripper_sim", "/") not in rclpy_node.get_node_names_and_namespaces(), 3)
+    assert gone, rclpy_node.get_node_names_and_namespaces()
     assert all(len(o.object_extents) == 3 and o.source == "echo_test" for o in outcomes)
     assert all(0.0 <= e.data <= 1.0 for e in errors)
     assert "jaw opening 38.0 mm" in gripper.text()
