@@ -8,7 +8,7 @@
 use std::fmt;
 use std::str::FromStr;
 
-use nalgebra::{Rotation3, Unit, Vector3};
+use nalgebra::{Matrix3, Rotation3, Unit, Vector3};
 
 use super::error::GripperError;
 
@@ -106,14 +106,16 @@ impl Orientation {
     /// object's yaw on the table does not matter to the model, whose grasps are
     /// planned in the object frame.
     pub fn world_from_object(self) -> Rotation3<f64> {
-        use std::f64::consts::FRAC_PI_2;
-        match self {
+        // Written out exactly (entries 0 and +-1) rather than from angles, so
+        // the frames carry no rounding and cost no trigonometry.
+        let m = match self {
             // x -> +z: quarter turn about world y, negative sense.
-            Orientation::XUp => Rotation3::from_axis_angle(&Vector3::y_axis(), -FRAC_PI_2),
+            Orientation::XUp => Matrix3::new(0.0, 0.0, -1.0, 0.0, 1.0, 0.0, 1.0, 0.0, 0.0),
             // y -> +z: quarter turn about world x, positive sense.
-            Orientation::YUp => Rotation3::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2),
-            Orientation::ZUp => Rotation3::identity(),
-        }
+            Orientation::YUp => Matrix3::new(1.0, 0.0, 0.0, 0.0, 0.0, -1.0, 0.0, 1.0, 0.0),
+            Orientation::ZUp => Matrix3::identity(),
+        };
+        Rotation3::from_matrix_unchecked(m)
     }
 
     /// Name as used in selection maps, e.g. `"z_up"`.
@@ -237,10 +239,36 @@ mod tests {
     }
 
     #[test]
+    fn frames_are_the_stated_quarter_turns() {
+        use std::f64::consts::FRAC_PI_2;
+        let expected = [
+            (
+                Orientation::XUp,
+                Rotation3::from_axis_angle(&Vector3::y_axis(), -FRAC_PI_2),
+            ),
+            (
+                Orientation::YUp,
+                Rotation3::from_axis_angle(&Vector3::x_axis(), FRAC_PI_2),
+            ),
+            (Orientation::ZUp, Rotation3::identity()),
+        ];
+        for (o, r) in expected {
+            assert!(
+                (o.world_from_object().matrix() - r.matrix()).norm() < 1e-12,
+                "{o}"
+            );
+        }
+    }
+
+    #[test]
     fn frames_are_proper_rotations() {
         for o in Orientation::ALL {
             let r = o.world_from_object();
             assert!((r.matrix().determinant() - 1.0).abs() < 1e-12, "{o}");
+            assert!(
+                (r.matrix() * r.matrix().transpose() - Matrix3::identity()).norm() < 1e-12,
+                "{o}"
+            );
         }
     }
 

@@ -34,7 +34,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 
 use crate::learning_args::LearningArgs;
 use csv::{CsvOut, write_curve, write_queries};
-use figures::{draw_curve, draw_map, draw_true_map};
+use figures::{TruthGrids, draw_curve, draw_map, draw_true_map};
 
 /// Trials after the jam at which the default "just after" map is drawn: two
 /// rebuilds with the paper's schedule, so the map shows the change under way.
@@ -131,6 +131,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     write_queries(&args.out.join("queries.csv"), &experiment)?;
     let stream_path = args.out.join("stream.csv");
     let mut stream = CsvOut::create(&stream_path, &format!("{x_name},{y_name},success"))?;
+    let truths = TruthGrids::new(experiment.config())?;
     let progress = progress_bar(trials);
 
     let mut curve = vec![experiment.curve_point()?];
@@ -143,7 +144,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
         }
         if snapshots.contains(&done) {
             let path = args.out.join(format!("selectivity_trial_{done}.png"));
-            draw_map(&path, &experiment)?;
+            draw_map(&path, &experiment, &truths)?;
             maps.push(path);
         }
         progress.inc(1);
@@ -157,7 +158,7 @@ pub fn run(args: &SimulateArgs) -> anyhow::Result<()> {
     }
     for (fingers, name) in true_maps {
         let path = args.out.join(name);
-        draw_true_map(&path, experiment.config(), fingers)?;
+        draw_true_map(&path, experiment.config(), &truths, fingers)?;
         maps.push(path);
     }
 

@@ -16,14 +16,37 @@ const MAP_CELLS: usize = 200;
 const TRUTH_CELLS: usize = 400;
 
 /// Draws the learned map now, with the boundary of the current truth.
-pub(super) fn draw_map(path: &Path, experiment: &JamExperiment) -> anyhow::Result<()> {
+/// The true map of each finger state, traced once and shared by every figure.
+pub(super) struct TruthGrids {
+    healthy: Grid,
+    jammed: Grid,
+}
+
+impl TruthGrids {
+    /// Traces both truths of `config`'s map.
+    pub(super) fn new(config: &JamExperimentConfig) -> anyhow::Result<Self> {
+        Ok(TruthGrids {
+            healthy: truth_grid(config, FingerState::Healthy)?,
+            jammed: truth_grid(config, FingerState::Jammed)?,
+        })
+    }
+
+    fn get(&self, fingers: FingerState) -> &Grid {
+        match fingers {
+            FingerState::Healthy => &self.healthy,
+            FingerState::Jammed => &self.jammed,
+        }
+    }
+}
+
+pub(super) fn draw_map(path: &Path, experiment: &JamExperiment, truths: &TruthGrids) -> anyhow::Result<()> {
     let learner = experiment.learner();
     let predicted = Grid::try_sample(MAP_CELLS, MAP_CELLS, MAP_RANGE_M, MAP_RANGE_M, |x, y| {
         anyhow::Ok(learner.predict(&[x, y])?.feasible)
     })?;
     let map = experiment.config().map;
     let fingers = experiment.current_fingers();
-    let truth = truth_grid(experiment.config(), fingers)?;
+    let truth = truths.get(fingers);
     let exemplars: Vec<MapPoint> = learner
         .exemplars()
         .map(|e| MapPoint {
@@ -49,7 +72,7 @@ pub(super) fn draw_map(path: &Path, experiment: &JamExperiment) -> anyhow::Resul
             y_name,
             predicted: &predicted,
             fill_labels: ["predicted feasible", "predicted infeasible"],
-            truth: &truth,
+            truth,
             exemplars: &exemplars,
             ordered: true,
         },
@@ -87,9 +110,10 @@ fn state_name(fingers: FingerState) -> &'static str {
 pub(super) fn draw_true_map(
     path: &Path,
     config: &JamExperimentConfig,
+    truths: &TruthGrids,
     fingers: FingerState,
 ) -> anyhow::Result<()> {
-    let truth = truth_grid(config, fingers)?;
+    let truth = truths.get(fingers);
     let map = config.map;
     let [x_name, y_name] = map.attribute_names();
     let title = format!(
@@ -104,9 +128,9 @@ pub(super) fn draw_true_map(
             title: &title,
             x_name,
             y_name,
-            predicted: &truth,
+            predicted: truth,
             fill_labels: ["feasible", "infeasible"],
-            truth: &truth,
+            truth,
             exemplars: &[],
             ordered: true,
         },
