@@ -12,14 +12,14 @@
 //! observation being measured).
 
 /*
-## 2026-12-13, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 25 % steal), rustc 1.95.0
+## 2026-12-13, core at ce9fcd9, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 20 % steal), rustc 1.95.0
 
 Medians; the store size is the one reached after the 4·N pre-fill.
 
 ```
-observe/1000    (1,073 stored)    ours 2.03 µs   naive 102.6 µs   naive/ours 51x
-observe/10000   (11,270 stored)   ours 2.83 µs   naive 1.40 ms    naive/ours 493x
-observe/100000  (113,700 stored)  ours 3.35 µs   naive 11.1 ms    naive/ours 3324x
+observe/1000    (1,073 stored)    ours 2.40 µs   naive 100.3 µs   naive/ours 42x
+observe/10000   (11,270 stored)   ours 2.73 µs   naive 2.42 ms    naive/ours 884x
+observe/100000  (113,700 stored)  ours 4.34 µs   naive 26.6 ms    naive/ours 6126x
 ```
 */
 

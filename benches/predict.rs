@@ -7,12 +7,12 @@
 //! cycled so that consecutive calls land in different regions.
 
 /*
-## 2026-12-13, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 25 % steal), rustc 1.95.0
+## 2026-12-13, core at ce9fcd9, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 20 % steal), rustc 1.95.0
 
 ```
-predict/1000      learner 40.6 ns   tree 39.4 ns   naive 27.2 ns
-predict/10000     learner 105 ns    tree 115 ns    naive 138 ns
-predict/100000    learner 216 ns    tree 208 ns    naive 250 ns
+predict/1000      learner 112 ns   tree 141 ns   naive 57.8 ns
+predict/10000     learner 201 ns   tree 208 ns   naive 246 ns
+predict/100000    learner 260 ns   tree 260 ns   naive 347 ns
 ```
 */
 

@@ -6,13 +6,13 @@
 //! forgetting. The naive build stops at 10⁵: at 10⁶ one build takes seconds.
 
 /*
-## 2026-12-13, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 25 % steal), rustc 1.95.0
+## 2026-12-13, core at ce9fcd9, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 20 % steal), rustc 1.95.0
 
 ```
-rebuild/1000      ours 200.0 µs   naive 1.01 ms    naive/ours 5.1x
-rebuild/10000     ours 4.63 ms    naive 14.7 ms    naive/ours 3.2x
-rebuild/100000    ours 55.8 ms    naive 277.0 ms   naive/ours 5.0x
-rebuild/1000000   ours 1.41 s     naive not run
+rebuild/1000      ours 240.7 µs   naive 771.8 µs   naive/ours 3.2x
+rebuild/10000     ours 3.75 ms    naive 10.9 ms    naive/ours 2.9x
+rebuild/100000    ours 44.9 ms    naive 308.3 ms   naive/ours 6.9x
+rebuild/1000000   ours 1.14 s     naive not run
 ```
 */
 

@@ -28,15 +28,15 @@
 //! `cargo bench --features test-utils --bench replay_rate`.
 
 /*
-## 2026-12-13, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 25 % steal), rustc 1.95.0
+## 2026-12-13, core at ce9fcd9, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 20 % steal), rustc 1.95.0
 
 ```
-darling replay, end to end (2,000,000)   107,324 obs/s wall   195,122 obs/s CPU
-  read_stream alone                      273,724 obs/s wall   809,717 obs/s CPU
+darling replay, end to end (2,000,000)   137,560 obs/s wall   204,499 obs/s CPU
+  read_stream alone                      697,172 obs/s wall   925,926 obs/s CPU
 first 50,000 trials, learning only:
-  ours (Learner)                          85,749 obs/s wall   238,095 obs/s CPU
-  naive store + naive tree                 4,375 obs/s wall    12,285 obs/s CPU
-  ours / naive: 19.6x per wall second, 19.4x per CPU second
+  ours (Learner)                          98,830 obs/s wall   250,000 obs/s CPU
+  naive store + naive tree                 9,879 obs/s wall    13,441 obs/s CPU
+  ours / naive: 10.0x per wall second, 18.6x per CPU second
 ```
 */
 

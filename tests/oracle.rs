@@ -4,13 +4,15 @@
 //! After every observation the optimised [`ExemplarStore`] must hold exactly
 //! the exemplars of [`NaiveStore`] — same ids, outcomes, locations and weights
 //! to the bit — and report the same decays and deletions. Every few
-//! observations both trees are built over the two stores and must have the
-//! same regions with the same labels, and give the same prediction at random
-//! queries and at every stored point (where ties with split thresholds and
-//! midpoints happen). The data cover k = 1..6 and the cases where a fast path
-//! most easily parts from the specification: uniform points, dense clusters,
-//! points on a coarse grid (many coincide, many share the coordinate a split
-//! lands on), and a set where every point is identical.
+//! observations both stores must give the same m nearest neighbours, in the
+//! same order, at random queries for random m; and both trees, built over the
+//! two stores, must have the same regions with the same labels and give the
+//! same prediction at random queries and at every stored point (where ties
+//! with split thresholds and midpoints happen). The data cover k = 1..6 and
+//! the cases where a fast path most easily parts from the specification:
+//! uniform points, dense clusters, points on a coarse grid (many coincide,
+//! many share the coordinate a split lands on), and a set where every point
+//! is identical.
 
 use darling_grasp::core::{DarlingTree, ExemplarStore, LearnerParams, LearnerValidParams, TrainingSet};
 use darling_grasp::test_utils::{
@@ -121,6 +123,7 @@ fn run_case(case: &Case) {
         assert_same_store(&ours, &naive, &case.name, i);
         if (i + 1) % case.tree_every == 0 || i + 1 == case.stream.len() {
             let queries = random_queries(&mut rng, &case.stream, 100);
+            assert_same_neighbours(&mut ours, &naive, &queries[..100], &mut rng, &case.name);
             assert_same_tree(
                 &ours.training_set(),
                 &naive.training_set(),
@@ -144,6 +147,32 @@ fn assert_same_store(ours: &ExemplarStore, naive: &NaiveStore, name: &str, step:
                 && g.location == w.location.as_slice(),
             "{name}: after observation {step}: {g:?} != {w:?}"
         );
+    }
+}
+
+/// The m nearest at arbitrary queries, for m from 1 to beyond the store's
+/// size, in the same order (nearest first, ties older first).
+fn assert_same_neighbours(
+    ours: &mut ExemplarStore,
+    naive: &NaiveStore,
+    queries: &[Vec<f64>],
+    rng: &mut ChaCha8Rng,
+    name: &str,
+) {
+    for q in queries {
+        let m = rng.random_range(1..=naive.len() + 2);
+        let got: Vec<u64> = ours
+            .nearest(q, m)
+            .expect("valid query")
+            .iter()
+            .map(|e| e.id)
+            .collect();
+        let want: Vec<u64> = naive
+            .nearest(q, m)
+            .iter()
+            .map(|&(_, i)| naive.exemplars()[i].id)
+            .collect();
+        assert_eq!(got, want, "{name}: {m} nearest of {q:?}");
     }
 }
 
