@@ -137,7 +137,8 @@ pub fn read_stream(input: impl Read, file: &str) -> Result<TrialStream, CsvError
         locations: Vec::new(),
         successes: Vec::new(),
     };
-    while let Some(record) = rows.next_record()? {
+    let mut record = csv::ByteRecord::new();
+    while rows.next_record(&mut record)? {
         for c in 0..k {
             stream.locations.push(rows.number(&record, c)?);
         }
@@ -162,7 +163,8 @@ pub fn read_queries(input: impl Read, file: &str, attributes: &[String]) -> Resu
         attributes: attributes.to_vec(),
         points: Vec::new(),
     };
-    while let Some(record) = rows.next_record()? {
+    let mut record = csv::ByteRecord::new();
+    while rows.next_record(&mut record)? {
         for c in 0..attributes.len() {
             queries.points.push(rows.number(&record, c)?);
         }
@@ -196,24 +198,25 @@ impl<R: Read> Rows<R> {
         })
     }
 
-    fn next_record(&mut self) -> Result<Option<csv::ByteRecord>, CsvError> {
-        let mut record = csv::ByteRecord::new();
+    /// Reads the next row into `record` (reused, so rows cost no allocation);
+    /// `false` at the end of the file.
+    fn next_record(&mut self, record: &mut csv::ByteRecord) -> Result<bool, CsvError> {
         if !self
             .reader
-            .read_byte_record(&mut record)
+            .read_byte_record(record)
             .map_err(|e| syntax(&self.file, &e))?
         {
-            return Ok(None);
+            return Ok(false);
         }
         if record.len() != self.header.len() {
             return Err(CsvError::ColumnCount {
                 file: self.file.clone(),
-                line: line_of(&record),
+                line: line_of(record),
                 expected: self.header.len(),
                 got: record.len(),
             });
         }
-        Ok(Some(record))
+        Ok(true)
     }
 
     fn number(&self, record: &csv::ByteRecord, c: usize) -> Result<f64, CsvError> {
