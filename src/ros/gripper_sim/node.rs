@@ -90,10 +90,14 @@ async fn measure(
                 Err(_) => log::warn!("feasibility call timed out after {CALL_TIMEOUT:?}; retrying"),
             }
         }
-        let response = answer?;
+        // An object whose query got no answer is left out of this point
+        // rather than losing the whole point.
+        let Some(response) = answer else {
+            continue;
+        };
         if response.status != GraspFeasibilityResponse::STATUS_OK {
             log::warn!("feasibility service refused a query: {}", response.message);
-            return None;
+            continue;
         }
         let s = sim.borrow();
         for &(o, a) in &combos {
