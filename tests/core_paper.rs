@@ -265,3 +265,35 @@ fn nearest_neighbours_match_brute_force() {
         assert_eq!(got, want, "step {step}, m = {m}");
     }
 }
+
+/// Above `max_split_dims` dimensions a 2^k split halves only the widest sides
+/// of the region (ties: lowest index), so a 6-D region gets 4 children, not 64.
+#[test]
+fn high_dimensional_splits_halve_only_the_widest_sides() {
+    let params = LearnerParams::default().max_split_dims(2).check().unwrap();
+    let widths = [1.0, 0.1, 0.1, 1.0, 0.1, 1.0];
+    let mut set = TrainingSet::new(6);
+    // Corners of the box: successes where x0 is low, failures where it is
+    // high; fewer than 2·b points, so a single k-D leaf holds them all.
+    for i in 0..8u32 {
+        let p: Vec<f64> = (0..6)
+            .map(|d| if (i >> (d % 3)) & 1 == 1 { widths[d] } else { 0.0 })
+            .collect();
+        set.push(&p, p[0] == 0.0).unwrap();
+    }
+    let tree = DarlingTree::build(&set, &params);
+    let leaves: Vec<_> = tree.leaves().collect();
+    assert_eq!(leaves.len(), 4, "one split of two dimensions");
+    for leaf in &leaves {
+        let w: Vec<f64> = (0..6)
+            .map(|d| leaf.region.upper[d] - leaf.region.lower[d])
+            .collect();
+        assert_eq!(
+            w,
+            vec![0.5, 0.1, 0.1, 0.5, 0.1, 1.0],
+            "halved along dims 0 and 3 only"
+        );
+    }
+    let full = DarlingTree::build(&set, &LearnerParams::default().max_split_dims(6).check().unwrap());
+    assert_eq!(full.leaves().count(), 64, "a full 2^6 split when allowed");
+}
