@@ -79,6 +79,30 @@ impl ParamStore {
         Self { specs, values }
     }
 
+    /// A store at the defaults with the command line's and parameter files'
+    /// overrides applied, each checked as a start-up value.
+    ///
+    /// As rclcpp: overrides for parameters this node does not declare (for
+    /// example from a `/**` section meant for another node) are ignored with a
+    /// warning.
+    pub fn with_overrides(
+        specs: Vec<ParamSpec>,
+        overrides: &[(String, ParameterValue)],
+    ) -> Result<Self, String> {
+        let mut store = Self::new(specs);
+        for (name, value) in overrides {
+            if store.spec(name).is_none() {
+                log::warn!("ignoring parameter '{name}': not declared by this node");
+                continue;
+            }
+            let checked = store
+                .check(name, value, true)
+                .map_err(|e| format!("start-up parameter: {e}"))?;
+            store.store(name, checked);
+        }
+        Ok(store)
+    }
+
     /// The declaration of `name`.
     pub fn spec(&self, name: &str) -> Option<&ParamSpec> {
         self.specs.iter().find(|s| s.name == name)

@@ -198,3 +198,62 @@ pub fn ros_args_help(node: &str, params: &[super::param_store::ParamSpec]) -> St
     }
     s
 }
+
+/// The whole `main` of a node binary: parses the ROS 2 command line (or
+/// prints `--help`), sets up logging and the start-up parameters, then drives
+/// `run` on a current-thread tokio runtime with a `LocalSet`.
+///
+/// Exit codes: 0 after a clean stop, 2 for a bad command line or parameter,
+/// 1 for any other failure.
+pub fn node_main<T, Fut>(
+    name: &str,
+    specs: fn() -> Vec<super::param_store::ParamSpec>,
+    startup: fn(&NodeSetup) -> anyhow::Result<super::param_store::ParamStore>,
+    run: impl FnOnce(NodeSetup, super::param_store::ParamStore) -> Fut,
+) -> std::process::ExitCode
+where
+    Fut: std::future::Future<Output = anyhow::Result<T>>,
+{
+    use std::process::ExitCode;
+    let parsed = super::args::parse(std::env::args().skip(1)).and_then(|a| {
+        let help = a.help;
+        a.resolve(name, &super::args::RosEnv::from_process(), |p| {
+            std::fs::read_to_string(p)
+        })
+        .map(|s| (help, s))
+    });
+    let setup = match parsed {
+        Ok((true, _)) => {
+            print!("{}", ros_args_help(name, &specs()));
+            return ExitCode::SUCCESS;
+        }
+        Ok((false, setup)) => setup,
+        Err(e) => {
+            eprintln!("{name}: {e}");
+            return ExitCode::from(2);
+        }
+    };
+    init_logging(&setup);
+    let store = match startup(&setup) {
+        Ok(store) => store,
+        Err(e) => {
+            eprintln!("{name}: {e:#}");
+            return ExitCode::from(2);
+        }
+    };
+    let rt = match tokio::runtime::Builder::new_current_thread().enable_all().build() {
+        Ok(rt) => rt,
+        Err(e) => {
+            eprintln!("{name}: cannot start the tokio runtime: {e}");
+            return ExitCode::FAILURE;
+        }
+    };
+    let local = tokio::task::LocalSet::new();
+    match local.block_on(&rt, run(setup, store)) {
+        Ok(_) => ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("{name}: {e:#}");
+            ExitCode::FAILURE
+        }
+    }
+}

@@ -34,19 +34,7 @@ const CALL_TIMEOUT: Duration = Duration::from_secs(1);
 
 /// Declared parameters with start-up overrides applied and checked.
 pub fn startup_params(setup: &NodeSetup) -> anyhow::Result<ParamStore> {
-    let mut store = ParamStore::new(params::specs());
-    for (name, value) in &setup.parameters {
-        // As rclcpp: overrides for parameters this node does not declare (for
-        // example from a `/**` section meant for another node) are ignored.
-        if store.spec(name).is_none() {
-            log::warn!("ignoring parameter '{name}': not declared by this node");
-            continue;
-        }
-        let checked = store
-            .check(name, value, true)
-            .map_err(|e| anyhow!("start-up parameter: {e}"))?;
-        store.store(name, checked);
-    }
+    let store = ParamStore::with_overrides(params::specs(), &setup.parameters).map_err(|e| anyhow!("{e}"))?;
     parse_combinations(store.strings("combinations").unwrap_or_default()).map_err(|e| anyhow!("{e}"))?;
     Ok(store)
 }
