@@ -83,6 +83,11 @@ impl TrainingSet {
     pub fn success(&self, i: usize) -> bool {
         self.successes[i]
     }
+
+    /// Coordinate `d` of exemplar `i`.
+    pub(crate) fn coordinate(&self, i: usize, d: usize) -> f64 {
+        self.locations[i * self.dims + d]
+    }
 }
 
 /// Checks that a point has `dims` finite attributes.

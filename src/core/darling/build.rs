@@ -1,9 +1,4 @@
 //! Construction of the DARLING tree: density split (k-D), then labelling (2^k).
-//!
-//! The builder copies the training set into column-major working arrays and
-//! physically reorders them as it partitions, so every pass over a node reads
-//! contiguous memory instead of gathering through an index array; the tree
-//! only keeps counts and boxes, so the original order is never needed.
 
 use super::{DarlingTree, Label, Node, midpoint};
 use crate::core::exemplar::TrainingSet;
@@ -12,19 +7,15 @@ use crate::core::params::LearnerValidParams;
 
 /// Working state of one build; consumed by [`Builder::finish`].
 pub(super) struct Builder<'a> {
+    set: &'a TrainingSet,
     params: &'a LearnerValidParams,
     tree: DarlingTree,
-    /// Number of exemplars; column d of the coordinates is `cols[d*n..(d+1)*n]`.
-    n: usize,
-    cols: Vec<f64>,
-    successes: Vec<bool>,
     /// Reused buffers, so a build allocates per tree rather than per node.
-    order: Vec<u32>,
-    spare_cols: Vec<f64>,
-    spare_successes: Vec<bool>,
-    keys: Vec<u64>,
+    scratch: Vec<u32>,
     /// Bucket starts of the 2^k splits being labelled, used as a stack.
     starts: Vec<usize>,
+    /// (ordered coordinate bits, exemplar) pairs for median selection.
+    keys: Vec<(u64, u32)>,
     lower: Vec<f64>,
     upper: Vec<f64>,
 }
@@ -35,19 +26,9 @@ const SPLIT_DIMS: usize = crate::core::params::MAX_SPLIT_DIMS_LIMIT;
 impl<'a> Builder<'a> {
     pub(super) fn new(set: &'a TrainingSet, params: &'a LearnerValidParams) -> Self {
         let dims = set.dims();
-        let n = set.len();
-        assert!(
-            u32::try_from(n).is_ok(),
-            "a training set holds fewer than 2^32 exemplars"
-        );
-        let mut cols = vec![0.0; n * dims];
-        for i in 0..n {
-            for (d, &v) in set.location(i).iter().enumerate() {
-                cols[d * n + i] = v;
-            }
-        }
-        let leaves_hint = n / params.bin_size().get() + 1;
+        let leaves_hint = set.len() / params.bin_size().get() + 1;
         Self {
+            set,
             params,
             tree: DarlingTree {
                 dims,
@@ -55,69 +36,48 @@ impl<'a> Builder<'a> {
                 bounds: Vec::with_capacity(8 * leaves_hint * dims),
                 split_dims: Vec::new(),
                 kd_leaves: Vec::with_capacity(leaves_hint),
-                exemplars: n,
+                exemplars: set.len(),
             },
-            n,
-            cols,
-            successes: (0..n).map(|i| set.success(i)).collect(),
-            order: Vec::with_capacity(n),
-            spare_cols: vec![0.0; n * dims],
-            spare_successes: vec![false; n],
-            keys: Vec::with_capacity(n),
+            scratch: Vec::with_capacity(set.len()),
             starts: Vec::new(),
+            keys: Vec::with_capacity(set.len()),
             lower: vec![0.0; dims],
             upper: vec![0.0; dims],
         }
     }
 
     pub(super) fn finish(mut self) -> DarlingTree {
-        self.extent(0, self.n);
-        if self.n == 0 {
+        let n = u32::try_from(self.set.len()).expect("a training set holds fewer than 2^32 exemplars");
+        let mut idx: Vec<u32> = (0..n).collect();
+        self.extent(&idx);
+        if idx.is_empty() {
             self.lower.fill(0.0);
             self.upper.fill(0.0);
         }
         self.tree.bounds.extend_from_slice(&self.lower);
         self.tree.bounds.extend_from_slice(&self.upper);
         self.tree.nodes.push(Node::Leaf(EMPTY));
-        self.kd(0, 0, self.n);
+        self.kd(0, &mut idx);
         self.tree
     }
 
-    fn column(&self, d: usize, lo: usize, hi: usize) -> &[f64] {
-        &self.cols[d * self.n + lo..d * self.n + hi]
-    }
-
-    /// Per-dimension [min, max] of exemplars `lo..hi`, into `self.lower/upper`.
-    fn extent(&mut self, lo: usize, hi: usize) {
-        for d in 0..self.tree.dims {
-            let col = &self.cols[d * self.n + lo..d * self.n + hi];
-            // Plain comparisons (the values are finite) let the loop vectorise.
-            let (min, max) = col.iter().fold((f64::INFINITY, f64::NEG_INFINITY), |(a, b), &v| {
-                (if v < a { v } else { a }, if v > b { v } else { b })
-            });
-            self.lower[d] = min;
-            self.upper[d] = max;
-        }
-    }
-
-    /// Reorders exemplars `lo..hi` (every column and the outcomes) so that
-    /// position `lo + j` receives the exemplar at `lo + order[j]`.
-    fn apply_order(&mut self, lo: usize, hi: usize) {
-        let n = self.n;
-        for d in 0..self.tree.dims {
-            let (src, dst) = (
-                &self.cols[d * n..(d + 1) * n],
-                &mut self.spare_cols[d * n..(d + 1) * n],
-            );
-            for (j, &o) in self.order.iter().enumerate() {
-                dst[lo + j] = src[lo + o as usize];
+    /// Per-dimension [min, max] of the exemplars in `idx`, into `self.lower/upper`.
+    fn extent(&mut self, idx: &[u32]) {
+        self.lower.fill(f64::INFINITY);
+        self.upper.fill(f64::NEG_INFINITY);
+        for &i in idx {
+            let p = self.set.location(i as usize);
+            for ((lo, hi), &v) in self.lower.iter_mut().zip(self.upper.iter_mut()).zip(p) {
+                // Plain comparisons: the values are finite, and NaN-aware
+                // min/max cost several instructions each.
+                if v < *lo {
+                    *lo = v;
+                }
+                if v > *hi {
+                    *hi = v;
+                }
             }
-            self.cols[d * n + lo..d * n + hi].copy_from_slice(&self.spare_cols[d * n + lo..d * n + hi]);
         }
-        for (j, &o) in self.order.iter().enumerate() {
-            self.spare_successes[lo + j] = self.successes[lo + o as usize];
-        }
-        self.successes[lo..hi].copy_from_slice(&self.spare_successes[lo..hi]);
     }
 
     /// Appends a node whose box is a copy of `parent`'s; returns its id.
@@ -140,24 +100,18 @@ impl<'a> Builder<'a> {
 
     /// Density adaptation: split at the median of the widest spread while the
     /// node holds at least 2·b exemplars, ignoring outcomes.
-    fn kd(&mut self, id: usize, lo: usize, hi: usize) {
-        let split = if hi - lo >= 2 * self.params.bin_size().get() {
-            self.choose_kd_split(lo, hi)
+    fn kd(&mut self, id: usize, idx: &mut [u32]) {
+        let split = if idx.len() >= 2 * self.params.bin_size().get() {
+            self.choose_kd_split(idx)
         } else {
             None
         };
         let Some((dim, threshold)) = split else {
-            self.tree.kd_leaves.push((id as u32, (hi - lo) as u32));
-            return self.label(id, lo, hi, 0);
+            self.tree.kd_leaves.push((id as u32, idx.len() as u32));
+            return self.label(id, idx, 0);
         };
-        self.order.clear();
-        let col = &self.cols[dim * self.n + lo..dim * self.n + hi];
-        self.order
-            .extend((0..col.len() as u32).filter(|&j| col[j as usize] < threshold));
-        let n_left = self.order.len();
-        self.order
-            .extend((0..col.len() as u32).filter(|&j| col[j as usize] >= threshold));
-        self.apply_order(lo, hi);
+        let set = self.set;
+        let n_left = partition(idx, |i| set.coordinate(i as usize, dim) < threshold);
         let left = self.push_child(id);
         self.set_upper(left, dim, threshold);
         let right = self.push_child(id);
@@ -168,14 +122,15 @@ impl<'a> Builder<'a> {
             left: left as u32,
             right: right as u32,
         };
-        self.kd(left, lo, lo + n_left);
-        self.kd(right, lo + n_left, hi);
+        let (l, r) = idx.split_at_mut(n_left);
+        self.kd(left, l);
+        self.kd(right, r);
     }
 
     /// The dimension of greatest spread (ties: lowest index) and the median
     /// threshold, or `None` when all exemplars coincide.
-    fn choose_kd_split(&mut self, lo: usize, hi: usize) -> Option<(usize, f64)> {
-        self.extent(lo, hi);
+    fn choose_kd_split(&mut self, idx: &mut [u32]) -> Option<(usize, f64)> {
+        self.extent(idx);
         let spread = |d: usize| self.upper[d] - self.lower[d];
         let mut dim = 0;
         for d in 1..self.lower.len() {
@@ -186,28 +141,36 @@ impl<'a> Builder<'a> {
         if spread(dim) <= 0.0 {
             return None;
         }
-        let half = (hi - lo) / 2;
-        // Selecting on integer keys with the order of `total_cmp` is several
-        // times cheaper than a float comparator.
-        let mut keys = std::mem::take(&mut self.keys);
-        keys.clear();
-        keys.extend(self.column(dim, lo, hi).iter().map(|&v| ordered_bits(v)));
-        keys.select_nth_unstable(half);
-        let above = from_ordered_bits(keys[half]);
-        let below = from_ordered_bits(keys[..half].iter().copied().max().expect("half >= 1"));
-        self.keys = keys;
+        let set = self.set;
+        let coord = |i: u32| set.coordinate(i as usize, dim);
+        let half = idx.len() / 2;
+        // Selecting on integer keys rather than through an indirect float
+        // comparison makes the median search several times cheaper.
+        self.keys.clear();
+        self.keys.extend(idx.iter().map(|&i| (ordered_bits(coord(i)), i)));
+        self.keys.select_nth_unstable(half);
+        for (slot, &(_, i)) in idx.iter_mut().zip(&self.keys) {
+            *slot = i;
+        }
+        let above = coord(idx[half]);
+        let below = idx[..half]
+            .iter()
+            .map(|&i| coord(i))
+            .fold(f64::NEG_INFINITY, f64::max);
         if below < above {
             return Some((dim, split_between(below, above)));
         }
-        let values = self.column(dim, lo, hi).iter().copied();
-        Some((dim, tied_median_threshold(values, above, half)))
+        Some((
+            dim,
+            tied_median_threshold(idx.iter().map(|&i| coord(i)), above, half),
+        ))
     }
 
-    /// Labels region `id` from exemplars `lo..hi`, growing a 2^k tree while the
+    /// Labels region `id` from its exemplars, growing a 2^k tree while the
     /// interval is indeterminate (fig. 4).
-    fn label(&mut self, id: usize, lo: usize, hi: usize, depth: u32) {
-        let n = (hi - lo) as u32;
-        let x = self.successes[lo..hi].iter().filter(|&&s| s).count() as u32;
+    fn label(&mut self, id: usize, idx: &mut [u32], depth: u32) {
+        let n = idx.len() as u32;
+        let x = idx.iter().filter(|&&i| self.set.success(i as usize)).count() as u32;
         let Some(interval) = wilson_interval(u64::from(x), u64::from(n), self.params.coefficient()) else {
             return self.tree.nodes[id] = Node::Leaf(EMPTY);
         };
@@ -229,7 +192,7 @@ impl<'a> Builder<'a> {
         if n < 2 || depth >= self.params.max_depth() || count == 0 {
             return self.tree.nodes[id] = leaf(2 * x > n);
         }
-        self.quad(id, lo, hi, &dims[..count], depth);
+        self.quad(id, idx, &dims[..count], depth);
     }
 
     /// The dimensions a 2^k split of region `id` halves: all those of positive
@@ -257,7 +220,7 @@ impl<'a> Builder<'a> {
         (chosen, count)
     }
 
-    fn quad(&mut self, id: usize, lo: usize, hi: usize, dims: &[u8], depth: u32) {
+    fn quad(&mut self, id: usize, idx: &mut [u32], dims: &[u8], depth: u32) {
         let region = self.tree.region(id);
         let mut mids = [0.0f64; SPLIT_DIMS];
         for (mid, &d) in mids.iter_mut().zip(dims) {
@@ -282,56 +245,32 @@ impl<'a> Builder<'a> {
             first_child: first_child as u32,
         };
         self.tree.split_dims.extend_from_slice(dims);
-        let base = self.starts.len();
-        self.sort_by_child(lo, hi, dims, mids, base, children);
-        for code in 0..children {
-            let (a, b) = (self.starts[base + code], self.starts[base + code + 1]);
-            self.label(first_child + code, lo + a, lo + b, depth + 1);
-        }
-        self.starts.truncate(base);
-    }
-
-    /// Stable counting sort of exemplars `lo..hi` by child code (bit j set iff
-    /// upper half of `dims[j]`); pushes the children's starts (relative to
-    /// `lo`, plus the end) onto `self.starts` at `base`.
-    fn sort_by_child(
-        &mut self,
-        lo: usize,
-        hi: usize,
-        dims: &[u8],
-        mids: &[f64],
-        base: usize,
-        children: usize,
-    ) {
-        let n = self.n;
-        let code_of = |cols: &[f64], j: usize| {
+        let set = self.set;
+        let code_of = |i: u32| {
+            let p = set.location(i as usize);
             dims.iter()
                 .zip(mids)
                 .enumerate()
                 .fold(0usize, |c, (bit, (&d, &mid))| {
-                    c | (usize::from(cols[d as usize * n + lo + j] >= mid) << bit)
+                    c | (usize::from(p[d as usize] >= mid) << bit)
                 })
         };
-        // The children's starts, then a copy used as insertion cursors.
+        let base = self.starts.len();
         self.starts.resize(base + 2 * (children + 1), 0);
-        for j in 0..hi - lo {
-            self.starts[base + code_of(&self.cols, j) + 1] += 1;
+        let (starts, next) = self.starts[base..].split_at_mut(children + 1);
+        counting_sort(idx, starts, next, code_of, &mut self.scratch);
+        for code in 0..children {
+            let range = self.starts[base + code]..self.starts[base + code + 1];
+            self.label(first_child + code, &mut idx[range], depth + 1);
         }
-        for c in 1..=children {
-            self.starts[base + c] += self.starts[base + c - 1];
-        }
-        let cursors = base + children + 1;
-        self.starts.copy_within(base..cursors, cursors);
-        self.order.clear();
-        self.order.resize(hi - lo, 0);
-        for j in 0..hi - lo {
-            let c = cursors + code_of(&self.cols, j);
-            self.order[self.starts[c]] = j as u32;
-            self.starts[c] += 1;
-        }
-        self.starts.truncate(cursors);
-        self.apply_order(lo, hi);
+        self.starts.truncate(base);
     }
+}
+
+/// Maps a float to an integer with the same order as `f64::total_cmp`.
+fn ordered_bits(v: f64) -> u64 {
+    let bits = v.to_bits();
+    if bits >> 63 == 1 { !bits } else { bits | (1 << 63) }
 }
 
 const EMPTY: Label = Label {
@@ -368,13 +307,42 @@ fn tied_median_threshold(values: impl Iterator<Item = f64> + Clone, m: f64, half
     }
 }
 
-/// Maps a float to an integer with the same order as `f64::total_cmp`.
-fn ordered_bits(v: f64) -> u64 {
-    let bits = v.to_bits();
-    if bits >> 63 == 1 { !bits } else { bits | (1 << 63) }
+/// Moves the items satisfying `left` to the front; returns how many there are.
+fn partition(idx: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
+    let mut n = 0;
+    for i in 0..idx.len() {
+        if left(idx[i]) {
+            idx.swap(n, i);
+            n += 1;
+        }
+    }
+    n
 }
 
-/// Inverse of [`ordered_bits`].
-fn from_ordered_bits(bits: u64) -> f64 {
-    f64::from_bits(if bits >> 63 == 1 { bits & !(1 << 63) } else { !bits })
+/// Stable counting sort of `idx` by `code`; fills `starts` with the start of
+/// each bucket plus the end (`starts.len()` = buckets + 1); `next` is
+/// working space of the same length.
+fn counting_sort(
+    idx: &mut [u32],
+    starts: &mut [usize],
+    next: &mut [usize],
+    code: impl Fn(u32) -> usize,
+    scratch: &mut Vec<u32>,
+) {
+    starts.fill(0);
+    for &i in idx.iter() {
+        starts[code(i) + 1] += 1;
+    }
+    for b in 1..starts.len() {
+        starts[b] += starts[b - 1];
+    }
+    scratch.clear();
+    scratch.resize(idx.len(), 0);
+    next.copy_from_slice(starts);
+    for &i in idx.iter() {
+        let c = code(i);
+        scratch[next[c]] = i;
+        next[c] += 1;
+    }
+    idx.copy_from_slice(scratch);
 }
