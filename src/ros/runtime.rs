@@ -199,6 +199,21 @@ pub fn ros_args_help(node: &str, params: &[super::param_store::ParamSpec]) -> St
     s
 }
 
+/// Drives the node's spinner on the current `LocalSet`: the node only shows
+/// in the ROS graph, and its built-in services only answer, while it spins.
+/// Dropping the node stops it.
+pub fn spawn_spinner(node: &mut Node) -> anyhow::Result<()> {
+    let spinner = node
+        .spinner()
+        .map_err(|e| anyhow!("cannot start the spinner: {e:?}"))?;
+    tokio::task::spawn_local(async move {
+        if let Err(e) = spinner.spin().await {
+            log::error!("spinner stopped: {e:?}");
+        }
+    });
+    Ok(())
+}
+
 /// The whole `main` of a node binary: parses the ROS 2 command line (or
 /// prints `--help`), sets up logging and the start-up parameters, then drives
 /// `run` on a current-thread tokio runtime with a `LocalSet`.

@@ -169,14 +169,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     }
 
     let param_server = ParamServer::new(&mut node, &context)?;
-    let spinner = node
-        .spinner()
-        .map_err(|e| anyhow!("cannot start the spinner: {e:?}"))?;
-    tokio::task::spawn_local(async move {
-        if let Err(e) = spinner.spin().await {
-            log::error!("spinner stopped: {e:?}");
-        }
-    });
+    runtime::spawn_spinner(&mut node)?;
 
     let (jobs_tx, jobs_rx) = mpsc::unbounded_channel();
     let shared = Rc::new(Shared {

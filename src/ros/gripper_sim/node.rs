@@ -166,14 +166,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
         .map_err(|e| anyhow!("cannot create the jam service: {e:?}"))?;
 
     let param_server = ParamServer::new(&mut node, &context)?;
-    let spinner = node
-        .spinner()
-        .map_err(|e| anyhow!("cannot start the spinner: {e:?}"))?;
-    tokio::task::spawn_local(async move {
-        if let Err(e) = spinner.spin().await {
-            log::error!("spinner stopped: {e:?}");
-        }
-    });
+    runtime::spawn_spinner(&mut node)?;
 
     let store = Rc::new(RefCell::new(store));
     let gate = ReplyGate::new(&context);
