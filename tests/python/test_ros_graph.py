@@ -4,10 +4,6 @@ Each test does what a `ros2` command would (node/topic/service listing, echo,
 service calls, param list/get/set/describe) through the same rclpy APIs.
 """
 
-import statistics
-import subprocess
-import sys
-import textwrap
 import time
 
 import pytest
@@ -95,38 +91,6 @@ def test_outcomes_published_by_rclpy_are_learned(learner, rclpy_node):
     assert thin.candidates[0].support > 0 and thin.candidates[0].p_lower > 0.6
 
 
-ONE_SHOT = textwrap.dedent(
-    """
-    import sys, time, rclpy
-    from darling_grasp_msgs.msg import GraspOutcome
-    rclpy.init()
-    node = rclpy.create_node("one_shot_robot")
-    pub = node.create_publisher(GraspOutcome, "/grasp_outcomes", 10)
-    deadline = time.monotonic() + 5
-    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
-        time.sleep(0.01)
-    pub.publish(GraspOutcome(source="one_shot", trial_id=int(sys.argv[1]), orientation="z_up",
-                             approach="z", object_extents=[0.01, 0.02, 0.03], success=True))
-    node.destroy_node()
-    rclpy.shutdown()
-    """
-)
-
-
-def test_one_shot_publishers_are_not_lost(learner, rclpy_node, ros_env):
-    """A robot script that publishes one outcome and exits at once."""
-    runs = 10
-    before = diagnostics_value(rclpy_node, "outcomes_accepted")
-    for i in range(runs):
-        subprocess.run([sys.executable, "-c", ONE_SHOT, str(i)], env=ros_env, check=True, timeout=30)
-    time.sleep(1.5)
-    learned = diagnostics_value(rclpy_node, "outcomes_accepted") - before
-    print(f"one-shot publishers: {learned} of {runs} outcomes learned")
-    # Measured 10 of 10 with the patched rustdds (4 of 8 before); a
-    # writer deleted before our discovery even sees it cannot be recovered.
-    assert learned >= runs - 1, f"only {learned} of {runs} one-shot outcomes learned"
-
-
 def test_outcomes_and_error_can_be_echoed(learner, rclpy_node, ros_env, tmp_path):
     from darling_grasp_msgs.msg import GraspOutcome
     from std_msgs.msg import Float64
@@ -161,32 +125,6 @@ def test_outcomes_and_error_can_be_echoed(learner, rclpy_node, ros_env, tmp_path
     assert all(len(o.object_extents) == 3 and o.source == "echo_test" for o in outcomes)
     assert all(0.0 <= e.data <= 1.0 for e in errors)
     assert "jaw opening 38.0 mm" in gripper.text()
-
-
-def test_fresh_clients_first_call_is_answered_quickly(learner, ros_env):
-    """Each new client is a new process, as a `ros2 service call` would be."""
-    script = textwrap.dedent(
-        """
-        import time, rclpy
-        from darling_grasp_msgs.srv import GraspFeasibility
-        rclpy.init()
-        node = rclpy.create_node("fresh_client")
-        client = node.create_client(GraspFeasibility, "/grasp_feasibility")
-        assert client.wait_for_service(timeout_sec=10)
-        start = time.monotonic()
-        future = client.call_async(GraspFeasibility.Request(object_extents=[0.01, 0.02, 0.03]))
-        rclpy.spin_until_future_complete(node, future, timeout_sec=10)
-        assert future.done() and future.result().status == 0
-        print(time.monotonic() - start)
-        """
-    )
-    times = []
-    for _ in range(6):
-        out = subprocess.run([sys.executable, "-c", script], env=ros_env, check=True, timeout=60,
-                             capture_output=True, text=True)
-        times.append(float(out.stdout.strip().splitlines()[-1]))
-    print(f"first-call latency: median {statistics.median(times) * 1000:.1f} ms, max {max(times) * 1000:.1f} ms")
-    assert max(times) < 1.0, f"a fresh client's first call took {max(times):.2f} s: {times}"
 
 
 def test_service_ranks_and_refuses_bad_requests(learner, rclpy_node):

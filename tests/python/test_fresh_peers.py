@@ -1,0 +1,147 @@
+"""Fresh and short-lived peers: what a user meets first.
+
+Every `ros2 service call` from a terminal is a fresh client, and a robot
+script that reports one grasp and exits is a one-shot publisher. Each peer
+here is a new rclpy process (Fast DDS), as those would be, and each figure is
+measured against an rclpy server of the same service in the same run.
+"""
+
+import pathlib
+import statistics
+import subprocess
+import sys
+import textwrap
+import time
+
+import pytest
+
+from conftest import spin_until
+from test_ros_graph import diagnostics_value
+
+HERE = pathlib.Path(__file__).resolve().parent
+FRESH_CALLS = 30
+ONE_SHOTS = 20
+FAST = 0.100  # seconds: what an rclpy server achieves on this machine
+
+FRESH_CLIENT = textwrap.dedent(
+    """
+    import sys, time, rclpy
+    from darling_grasp_msgs.srv import GraspFeasibility
+    rclpy.init()
+    node = rclpy.create_node("fresh_client")
+    client = node.create_client(GraspFeasibility, sys.argv[1])
+    assert client.wait_for_service(timeout_sec=10), "service not found"
+    start = time.monotonic()
+    future = client.call_async(GraspFeasibility.Request(object_extents=[0.01, 0.02, 0.03]))
+    rclpy.spin_until_future_complete(node, future, timeout_sec=10)
+    assert future.done(), "no answer within 10 s"
+    assert future.result().status == 0, future.result()
+    print(time.monotonic() - start)
+    """
+)
+
+
+@pytest.fixture(scope="module")
+def rclpy_server(ros_env):
+    """The reference: an rclpy server of the same service (tests/python/bench)."""
+    server = subprocess.Popen(
+        [sys.executable, str(HERE / "bench" / "rclpy_server.py")],
+        env=ros_env,
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.STDOUT,
+    )
+    time.sleep(0.5)
+    assert server.poll() is None, "the rclpy reference server exited at start"
+    yield "/bench/grasp_feasibility"
+    server.terminate()
+    server.wait(timeout=10)
+
+
+def first_call(service, env):
+    out = subprocess.run([sys.executable, "-c", FRESH_CLIENT, service], env=env, check=True, timeout=60,
+                         capture_output=True, text=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def summary(times):
+    return (f"median {statistics.median(times) * 1000:.1f} ms, max {max(times) * 1000:.1f} ms, "
+            f"{sum(t < FAST for t in times)}/{len(times)} under {FAST * 1000:.0f} ms")
+
+
+def test_fresh_clients_first_call_is_as_fast_as_an_rclpy_servers(learner, rclpy_server, ros_env):
+    """30 fresh clients against the node, 30 against rclpy, alternating."""
+    ours, reference = [], []
+    for _ in range(FRESH_CALLS):
+        ours.append(first_call("/grasp_feasibility", ros_env))
+        reference.append(first_call(rclpy_server, ros_env))
+    print(f"first call, feasibility_node: {summary(ours)}")
+    print(f"first call, rclpy server:     {summary(reference)}")
+    slow = [round(t, 3) for t in ours if t >= FAST]
+    assert not slow, f"{len(slow)} of {FRESH_CALLS} first calls took >= {FAST} s: {slow}"
+
+
+ONE_SHOT = textwrap.dedent(
+    """
+    import sys, time, rclpy
+    from darling_grasp_msgs.msg import GraspOutcome
+    rclpy.init()
+    node = rclpy.create_node("one_shot_robot")
+    pub = node.create_publisher(GraspOutcome, "/grasp_outcomes", 10)
+    deadline = time.monotonic() + 5
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert pub.get_subscription_count() >= 1, "no subscriber matched"
+    pub.publish(GraspOutcome(source=sys.argv[1], trial_id=int(sys.argv[2]), orientation="z_up",
+                             approach="z", object_extents=[0.01, 0.02, 0.03], success=True))
+    node.destroy_node()
+    rclpy.shutdown()
+    """
+)
+
+
+def test_one_shot_publishers_are_all_learned(learner, rclpy_node, ros_env):
+    """A robot script that publishes one outcome and exits at once: 20 of 20."""
+    before = diagnostics_value(rclpy_node, "outcomes_accepted")
+    for i in range(ONE_SHOTS):
+        subprocess.run([sys.executable, "-c", ONE_SHOT, "one_shot", str(i)], env=ros_env, check=True, timeout=30)
+    expected = before + ONE_SHOTS
+    spin_until(rclpy_node, lambda: diagnostics_value(rclpy_node, "outcomes_accepted") >= expected, 5)
+    learned = diagnostics_value(rclpy_node, "outcomes_accepted") - before
+    print(f"one-shot publishers: {learned} of {ONE_SHOTS} outcomes learned")
+    assert learned == ONE_SHOTS, f"only {learned} of {ONE_SHOTS} one-shot outcomes learned"
+
+
+ACKED = textwrap.dedent(
+    """
+    import sys, time, rclpy
+    from rclpy.duration import Duration
+    from darling_grasp_msgs.msg import GraspOutcome
+    rclpy.init()
+    node = rclpy.create_node("acked_robot")
+    pub = node.create_publisher(GraspOutcome, "/grasp_outcomes", 10)
+    deadline = time.monotonic() + 5
+    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+        time.sleep(0.01)
+    assert pub.get_subscription_count() >= 1, "no subscriber matched"
+    for i in range(int(sys.argv[2])):
+        start = time.monotonic()
+        pub.publish(GraspOutcome(source=sys.argv[1], trial_id=i, orientation="z_up",
+                                 approach="z", object_extents=[0.01, 0.02, 0.03], success=True))
+        assert pub.wait_for_all_acked(Duration(seconds=5)), "not acknowledged within 5 s"
+        print(time.monotonic() - start)
+    node.destroy_node()
+    rclpy.shutdown()
+    """
+)
+
+
+def test_reliable_publishers_are_acknowledged_at_once(learner, ros_env):
+    """`wait_for_all_acked` after each publish, first message included."""
+    times = []
+    for run in range(5):
+        out = subprocess.run([sys.executable, "-c", ACKED, f"acked_{run}", "4"], env=ros_env, check=True,
+                             timeout=60, capture_output=True, text=True)
+        times += [float(line) for line in out.stdout.split()]
+    print(f"wait_for_all_acked: {summary(times)}")
+    slow = [round(t, 3) for t in times if t >= FAST]
+    assert not slow, f"{len(slow)} of {len(times)} acknowledgements took >= {FAST} s: {slow}"
