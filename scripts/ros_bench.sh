@@ -17,4 +17,15 @@ target/release/feasibility_node --ros-args --log-level warn &
 node=$!
 trap 'kill -INT $node 2>/dev/null; wait $node 2>/dev/null' EXIT
 sleep 1
-.venv/bin/python tests/python/bench/bench_ros.py
+if [[ -n "${BENCH_WIRE:-}" ]]; then
+  # Also record kernel timestamps of the DATA packets on loopback, to split
+  # each round trip into the server's part and the client's.
+  .venv/bin/python tests/python/bench/wire_split.py record "$BENCH_WIRE" &
+  recorder=$!
+  sleep 0.5
+  BENCH_OUTCOMES=0 .venv/bin/python tests/python/bench/bench_ros.py
+  kill -INT $recorder; wait $recorder
+  .venv/bin/python tests/python/bench/wire_split.py split "$BENCH_WIRE"
+else
+  .venv/bin/python tests/python/bench/bench_ros.py
+fi

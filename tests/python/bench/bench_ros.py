@@ -77,6 +77,8 @@ def main():
             print(f"  {name:<22} p50 {p50 * 1e6:8.0f} us  p99 {p99 * 1e6:8.0f} us  max {mx * 1e6:8.0f} us")
         print(f"  ratio Rust/rclpy       p50 {rows[0][0] / rows[1][0]:.2f}     p99 {rows[0][1] / rows[1][1]:.2f}")
 
+        if OUTCOMES == 0:
+            return
         qos = QoSProfile(depth=1000, history=HistoryPolicy.KEEP_LAST, reliability=ReliabilityPolicy.RELIABLE)
         pub = node.create_publisher(GraspOutcome, "/grasp_outcomes", qos)
         while pub.get_subscription_count() < 1:
