@@ -24,7 +24,8 @@ observe/100000  (113,700 stored)  ours 4.34 µs   naive 26.6 ms    naive/ours 61
 */
 
 use std::hint::black_box;
-use std::time::Duration;
+
+mod common;
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use darling_grasp::core::{ExemplarStore, LearnerParams, LearnerValidParams};
@@ -101,11 +102,7 @@ fn point<'s>(stream: &'s Sample, prefill: usize, i: &mut usize) -> (&'s [f64], b
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .without_plots()
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2))
-        .sample_size(30);
+    config = common::config();
     targets = observe
 }
 criterion_main!(benches);

@@ -17,7 +17,8 @@ predict/100000    learner 260 ns   tree 260 ns   naive 347 ns
 */
 
 use std::hint::black_box;
-use std::time::Duration;
+
+mod common;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
 use darling_grasp::core::{DarlingTree, Learner, LearnerValidParams};
@@ -69,11 +70,7 @@ fn predict(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .without_plots()
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2))
-        .sample_size(30);
+    config = common::config();
     targets = predict
 }
 criterion_main!(benches);

@@ -17,7 +17,8 @@ rebuild/1000000   ours 1.14 s     naive not run
 */
 
 use std::hint::black_box;
-use std::time::Duration;
+
+mod common;
 
 use criterion::{Criterion, SamplingMode, Throughput, criterion_group, criterion_main};
 use darling_grasp::core::{DarlingTree, LearnerValidParams};
@@ -57,11 +58,8 @@ fn rebuild(c: &mut Criterion) {
 
 criterion_group! {
     name = benches;
-    config = Criterion::default()
-        .without_plots()
-        .warm_up_time(Duration::from_millis(500))
-        .measurement_time(Duration::from_secs(2))
-        .sample_size(20);
+    // Fewer samples: one build of 10^6 takes about a second.
+    config = common::config().sample_size(20);
     targets = rebuild
 }
 criterion_main!(benches);

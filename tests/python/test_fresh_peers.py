@@ -7,6 +7,7 @@ measured against an rclpy server of the same service in the same run.
 """
 
 import pathlib
+import signal
 import statistics
 import subprocess
 import sys
@@ -53,8 +54,12 @@ def rclpy_server(ros_env):
     time.sleep(0.5)
     assert server.poll() is None, "the rclpy reference server exited at start"
     yield "/bench/grasp_feasibility"
-    server.terminate()
-    server.wait(timeout=10)
+    server.send_signal(signal.SIGINT)
+    try:
+        server.wait(timeout=10)
+    except subprocess.TimeoutExpired:  # the reference, not the product: just end it
+        server.kill()
+        server.wait()
 
 
 def first_call(service, env):
@@ -88,9 +93,10 @@ ONE_SHOT = textwrap.dedent(
     node = rclpy.create_node("one_shot_robot")
     pub = node.create_publisher(GraspOutcome, "/grasp_outcomes", 10)
     deadline = time.monotonic() + 5
-    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
+    subscribers = int(sys.argv[3])
+    while pub.get_subscription_count() < subscribers and time.monotonic() < deadline:
         time.sleep(0.01)
-    assert pub.get_subscription_count() >= 1, "no subscriber matched"
+    assert pub.get_subscription_count() >= subscribers, "the subscribers did not match"
     pub.publish(GraspOutcome(source=sys.argv[1], trial_id=int(sys.argv[2]), orientation="z_up",
                              approach="z", object_extents=[0.01, 0.02, 0.03], success=True))
     node.destroy_node()
@@ -103,7 +109,8 @@ def test_one_shot_publishers_are_all_learned(learner, rclpy_node, ros_env):
     """A robot script that publishes one outcome and exits at once: 20 of 20."""
     before = diagnostics_value(rclpy_node, "outcomes_accepted")
     for i in range(ONE_SHOTS):
-        subprocess.run([sys.executable, "-c", ONE_SHOT, "one_shot", str(i)], env=ros_env, check=True, timeout=30)
+        subprocess.run([sys.executable, "-c", ONE_SHOT, "one_shot", str(i), "1"], env=ros_env, check=True,
+                       timeout=30)
     expected = before + ONE_SHOTS
     spin_until(rclpy_node, lambda: diagnostics_value(rclpy_node, "outcomes_accepted") >= expected, 5)
     learned = diagnostics_value(rclpy_node, "outcomes_accepted") - before
