@@ -5,6 +5,7 @@
 //! flat side array, so a query is a pointer-free walk with no allocation.
 
 mod build;
+mod empty_regions;
 
 use super::error::CoreError;
 use super::exemplar::{TrainingSet, check_point};

@@ -26,6 +26,12 @@ pub enum ParamError {
         /// The rejected value.
         value: u64,
     },
+    /// A variant name that is not `paper` or `improved`.
+    #[error("variant must be one of paper, improved, got {value:?}")]
+    UnknownVariant {
+        /// The rejected name.
+        value: String,
+    },
     /// `p_max` above `p_min` would make a region both accepted and rejected.
     #[error("p_max must not exceed p_min, got p_max = {p_max} > p_min = {p_min}")]
     ThresholdsCrossed {

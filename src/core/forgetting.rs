@@ -5,11 +5,15 @@
 //! eq. 4, and deletes those whose weight falls below θ. Exemplars far from
 //! every new observation keep their weight forever: evidence is forgotten
 //! only where newer evidence arrives.
+//!
+//! The improved variant changes only the coefficient: see [`outcome_aware`].
+
+pub mod outcome_aware;
 
 use super::error::CoreError;
 use super::exemplar::{Exemplar, TrainingSet, check_point};
 use super::neighbours::{Neighbour, NeighbourIndex, Points};
-use super::params::LearnerValidParams;
+use super::params::{LearnerValidParams, Variant};
 
 /// The forgetting coefficient γ(X, X_k) of eq. 4 for a neighbour at squared
 /// distance `d2_k` when the m-th neighbour is at `d2_m`.
@@ -121,12 +125,13 @@ impl ExemplarStore {
         params: &LearnerValidParams,
     ) -> Result<(u64, Forgotten), CoreError> {
         check_point(location, self.dims)?;
-        let forgotten = self.forget(location, params);
+        let forgotten = self.forget(location, success, params);
         Ok((self.insert(location, success), forgotten))
     }
 
-    /// Decays the m nearest exemplars of `x` (eq. 3, 4) and deletes those below θ.
-    fn forget(&mut self, x: &[f64], params: &LearnerValidParams) -> Forgotten {
+    /// Decays the m nearest exemplars of `x` (eq. 3, 4) and deletes those below θ;
+    /// the improved variant also reads the new outcome `success`.
+    fn forget(&mut self, x: &[f64], success: bool, params: &LearnerValidParams) -> Forgotten {
         let n = self.len();
         if n == 0 {
             return Forgotten {
@@ -146,7 +151,16 @@ impl ExemplarStore {
         let mut deleted = 0;
         for nb in &neighbours {
             let slot = nb.slot as usize;
-            self.weights[slot] *= forgetting_coefficient(nb.d2, d2_m, params.tau());
+            self.weights[slot] *= match params.variant() {
+                Variant::Paper => forgetting_coefficient(nb.d2, d2_m, params.tau()),
+                Variant::Improved => outcome_aware::coefficient(
+                    nb.d2,
+                    d2_m,
+                    params.tau(),
+                    params.tau_contradicted(),
+                    self.successes[slot] == success,
+                ),
+            };
             if self.weights[slot] < params.theta() {
                 self.delete(nb.slot);
                 deleted += 1;

@@ -22,6 +22,6 @@ pub use exemplar::{Exemplar, TrainingSet};
 pub use forgetting::ExemplarStore;
 pub use interval::{Interval, inverse_normal_cdf, wilson_interval};
 pub use learner::{Learner, Observed};
-pub use params::{Confidence, LearnerParams, LearnerValidParams};
+pub use params::{Confidence, LearnerParams, LearnerValidParams, Variant};
 pub use region::Region;
 pub use selection_map::{Candidate, SelectionMap, SelectionMapSpec, SelectionMaps};

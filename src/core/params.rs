@@ -39,6 +39,52 @@ impl Confidence {
     }
 }
 
+/// Which forgetting rule a learner follows.
+///
+/// `Paper` is eq. 3 and 4 exactly as published. `Improved` adds outcome-aware
+/// forgetting ([`crate::core::forgetting::outcome_aware`]): a neighbour whose
+/// outcome the new observation contradicts decays at the faster rate
+/// `tau_contradicted`, so an abrupt change and label noise are forgotten
+/// sooner, while regions no new observation reaches still keep their weight.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
+pub enum Variant {
+    /// The 1993 rules, bit for bit. The core's default.
+    #[default]
+    Paper,
+    /// Outcome-aware forgetting.
+    Improved,
+}
+
+impl Variant {
+    /// Every variant, in the order their names are listed in messages.
+    pub const ALL: [Variant; 2] = [Variant::Paper, Variant::Improved];
+
+    /// The name users write (`paper`, `improved`).
+    pub fn name(self) -> &'static str {
+        match self {
+            Variant::Paper => "paper",
+            Variant::Improved => "improved",
+        }
+    }
+}
+
+impl std::fmt::Display for Variant {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        f.write_str(self.name())
+    }
+}
+
+impl std::str::FromStr for Variant {
+    type Err = ParamError;
+
+    fn from_str(s: &str) -> Result<Self, ParamError> {
+        Variant::ALL
+            .into_iter()
+            .find(|v| v.name() == s)
+            .ok_or_else(|| ParamError::UnknownVariant { value: s.to_string() })
+    }
+}
+
 /// Parameters as given by a user, not yet checked. Defaults are the paper's (§3.1).
 #[derive(Debug, Clone, PartialEq)]
 pub struct LearnerParams(LearnerValidParams);
@@ -57,6 +103,8 @@ pub struct LearnerValidParams {
     bin_size: usize,
     max_depth: u32,
     max_split_dims: usize,
+    variant: Variant,
+    tau_contradicted: f64,
 }
 
 /// Largest accepted `max_depth`; deeper 2^k trees only split noise.
@@ -80,6 +128,8 @@ impl Default for LearnerParams {
             bin_size: 10,
             max_depth: 6,
             max_split_dims: 4,
+            variant: Variant::Paper,
+            tau_contradicted: 0.5,
         })
     }
 }
@@ -137,6 +187,15 @@ impl LearnerParams {
         /// dimensions of the region are halved. Default 4 (a full 2^k split up to k = 4).
         max_split_dims: usize
     );
+    setter!(
+        /// Forgetting rule, `Paper` or `Improved`. Default `Paper`.
+        variant: Variant
+    );
+    setter!(
+        /// Improved variant only: the forgetting rate, in (0, 1], of a neighbour whose
+        /// outcome the new observation contradicts. Default 0.5.
+        tau_contradicted: f64
+    );
 
     /// Validates every parameter, reporting the first one out of range.
     pub fn check_ref(&self) -> Result<&LearnerValidParams, ParamError> {
@@ -153,6 +212,7 @@ impl LearnerParams {
         in_half_open("tau", p.tau)?;
         in_half_open("beta", p.beta)?;
         in_half_open("theta", p.theta)?;
+        in_half_open("tau_contradicted", p.tau_contradicted)?;
         count_in(
             "rebuild_every",
             "[1, 2^30]",
@@ -244,6 +304,14 @@ impl LearnerValidParams {
     pub fn max_split_dims(&self) -> NonZeroUsize {
         NonZeroUsize::new(self.max_split_dims).expect("checked >= 1")
     }
+    /// Forgetting rule.
+    pub fn variant(&self) -> Variant {
+        self.variant
+    }
+    /// Forgetting rate of a contradicted neighbour (improved variant).
+    pub fn tau_contradicted(&self) -> f64 {
+        self.tau_contradicted
+    }
 }
 
 fn out_of_range(name: &'static str, range: &'static str, value: f64) -> ParamError {
@@ -324,6 +392,10 @@ mod tests {
                 "p_max must not exceed p_min, got p_max = 0.4 > p_min = 0.3",
             ),
             (
+                LearnerParams::default().tau_contradicted(0.0),
+                "tau_contradicted must be in (0, 1], got 0",
+            ),
+            (
                 LearnerParams::default().bin_size(0),
                 "bin_size must be in [1, 2^30], got 0",
             ),
@@ -343,6 +415,18 @@ mod tests {
         for (params, message) in cases {
             assert_eq!(params.check().unwrap_err().to_string(), message);
         }
+    }
+
+    #[test]
+    fn variant_defaults_to_paper_and_parses_its_names() {
+        assert_eq!(LearnerValidParams::default().variant(), Variant::Paper);
+        for v in Variant::ALL {
+            assert_eq!(v.name().parse::<Variant>().unwrap(), v);
+        }
+        assert_eq!(
+            "Improved".parse::<Variant>().unwrap_err().to_string(),
+            "variant must be one of paper, improved, got \"Improved\""
+        );
     }
 
     #[test]
