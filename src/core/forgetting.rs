@@ -6,9 +6,14 @@
 //! every new observation keep their weight forever: evidence is forgotten
 //! only where newer evidence arrives.
 //!
-//! The improved variant changes only the coefficient: see [`outcome_aware`].
+//! The improved variant changes the coefficient ([`outcome_aware`]) and
+//! counts only the recently reached part of the store in m
+//! ([`recently_reached`]).
 
 pub mod outcome_aware;
+pub mod recently_reached;
+
+use recently_reached::RecentlyReached;
 
 use super::error::CoreError;
 use super::exemplar::{Exemplar, TrainingSet, check_point};
@@ -59,6 +64,7 @@ pub struct ExemplarStore {
     next_id: u64,
     index: NeighbourIndex,
     neighbours: Vec<Neighbour>,
+    recent: RecentlyReached,
 }
 
 struct Slots<'a> {
@@ -94,6 +100,7 @@ impl ExemplarStore {
             next_id: 0,
             index: NeighbourIndex::default(),
             neighbours: Vec::new(),
+            recent: RecentlyReached::default(),
         }
     }
 
@@ -125,6 +132,7 @@ impl ExemplarStore {
         params: &LearnerValidParams,
     ) -> Result<(u64, Forgotten), CoreError> {
         check_point(location, self.dims)?;
+        self.recent.advance(recently_reached::window(params.beta()));
         let forgotten = self.forget(location, success, params);
         Ok((self.insert(location, success), forgotten))
     }
@@ -139,7 +147,10 @@ impl ExemplarStore {
                 deleted: 0,
             };
         }
-        let m = neighbourhood_size(n, params.beta());
+        let m = match params.variant() {
+            Variant::Paper => neighbourhood_size(n, params.beta()),
+            Variant::Improved => neighbourhood_size(self.recent.count().clamp(1, n), params.beta()),
+        };
         let mut neighbours = std::mem::take(&mut self.neighbours);
         let points = Slots {
             dims: self.dims,
@@ -150,6 +161,7 @@ impl ExemplarStore {
         let d2_m = neighbours.last().map_or(0.0, |nb| nb.d2);
         let mut deleted = 0;
         for nb in &neighbours {
+            self.recent.reach(nb.slot);
             let slot = nb.slot as usize;
             self.weights[slot] *= match params.variant() {
                 Variant::Paper => forgetting_coefficient(nb.d2, d2_m, params.tau()),
@@ -173,6 +185,7 @@ impl ExemplarStore {
 
     fn delete(&mut self, slot: u32) {
         self.alive[slot as usize] = false;
+        self.recent.remove(slot);
         self.index.remove(slot);
         self.free.push(slot);
     }
@@ -200,6 +213,7 @@ impl ExemplarStore {
                 u32::try_from(self.alive.len() - 1).expect("fewer than 2^32 stored exemplars")
             }
         };
+        self.recent.reach(slot);
         let points = Slots {
             dims: self.dims,
             locations: &self.locations,
