@@ -16,11 +16,13 @@
 //! `<name>_stream.csv` (x0.., success, phase) and `<name>_queries.csv` (x0..,
 //! truth0, truth1); `streams.csv` (name, dims, observations, change_at);
 //! `curves_rust.csv` (stream, learner, obs, error, store); `throughput_rust.csv`
-//! (stream, learner, obs_per_s). `bench/river/run.sh` runs this and the River
+//! (stream, learner, obs_per_s); `exploration.csv`, the learning curve of
+//! grasp choice with and without the exploration answer (`exploration.rs`). `bench/river/run.sh` runs this and the River
 //! learners and prints the summary table.
 //!
 //! Run alone with `cargo bench --bench drift_streams -- --out DIR [--seed S]`.
 
+mod exploration;
 mod streams;
 
 use std::error::Error;
@@ -55,7 +57,10 @@ fn main() -> Result<(), Box<dyn Error>> {
         let change = s.change_at.map_or(String::new(), |c| c.to_string());
         writeln!(meta, "{},{},{},{change}", s.name, s.dims, s.len())?;
         for variant in Variant::ALL {
-            let params = LearnerValidParams::default().to_params().variant(variant).check()?;
+            let params = LearnerValidParams::default()
+                .to_params()
+                .variant(variant)
+                .check()?;
             let (curve, rate) = run(s, params)?;
             for p in &curve {
                 writeln!(curves, "{},{variant},{},{},{}", s.name, p.obs, p.error, p.store)?;
@@ -69,6 +74,8 @@ fn main() -> Result<(), Box<dyn Error>> {
             );
         }
     }
+    let mut f = BufWriter::new(File::create(out.join("exploration.csv"))?);
+    exploration::compare(&mut f, 10)?;
     println!("wrote {}", out.display());
     Ok(())
 }

@@ -1,9 +1,9 @@
 //! The four seeded drift streams, each with fixed query points and their truth.
 
+use darling_grasp::core::LearnerValidParams;
 use darling_grasp::gripper::{
     FingerState, GraspSimulator, JamExperiment, JamExperimentConfig, SuperquadricObject,
 };
-use darling_grasp::core::LearnerValidParams;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -68,7 +68,11 @@ pub fn gripper_jam(seed: u64) -> Stream {
     for t in 1..=trials {
         let fingers = config.fingers_at(t);
         let trial = sim.trial(map.orientation, map.approach, fingers);
-        s.push(&map.attributes_of(&trial.object), trial.success, u8::from(t > jam_at));
+        s.push(
+            &map.attributes_of(&trial.object),
+            trial.success,
+            u8::from(t > jam_at),
+        );
     }
     for q in queries {
         s.queries.extend_from_slice(&map.attributes_of(q));
@@ -84,7 +88,11 @@ pub fn rotation_4d(seed: u64) -> Stream {
     let (n, change) = (8000, 4000);
     let normals = [[1.0, 1.0, 1.0, 1.0], [-1.0, 1.0, 1.0, 1.0]];
     let concept = |phase: usize, x: &[f64]| -> bool {
-        x.iter().zip(normals[phase]).map(|(v, w)| (v - 0.5) * w).sum::<f64>() > 0.0
+        x.iter()
+            .zip(normals[phase])
+            .map(|(v, w)| (v - 0.5) * w)
+            .sum::<f64>()
+            > 0.0
     };
     let mut r = rng(seed, 0);
     let mut s = empty("rotation_4d", 4, Some(change));

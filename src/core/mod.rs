@@ -8,6 +8,7 @@
 pub mod darling;
 pub mod error;
 pub mod exemplar;
+pub mod exploration;
 pub mod forgetting;
 pub mod interval;
 pub mod learner;
@@ -19,6 +20,7 @@ pub mod selection_map;
 pub use darling::{DarlingTree, Prediction};
 pub use error::{CoreError, ParamError};
 pub use exemplar::{Exemplar, TrainingSet};
+pub use exploration::choose_to_learn;
 pub use forgetting::ExemplarStore;
 pub use interval::{Interval, inverse_normal_cdf, wilson_interval};
 pub use learner::{Learner, Observed};
