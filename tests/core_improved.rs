@@ -39,7 +39,11 @@ fn region_a_survives_20000_observations_in_region_b() {
         learner.observe_and_rebuild(&x, wavy(&x)).unwrap();
     }
     let a_before = error(&learner, &queries_a, wavy);
-    let a_ids: Vec<u64> = learner.exemplars().filter(|e| e.location[0] < 0.3).map(|e| e.id).collect();
+    let a_ids: Vec<u64> = learner
+        .exemplars()
+        .filter(|e| e.location[0] < 0.3)
+        .map(|e| e.id)
+        .collect();
     for _ in 0..20_000 {
         let x = point_in(&mut rng, 0.6..1.0);
         learner.observe_and_rebuild(&x, wavy(&x)).unwrap();
@@ -48,7 +52,10 @@ fn region_a_survives_20000_observations_in_region_b() {
     let b_after = error(&learner, &queries_b, wavy);
     let kept = learner.exemplars().filter(|e| a_ids.contains(&e.id)).count();
     assert!(a_before < 0.1, "region A learned: error {a_before}");
-    assert!(a_after <= a_before + 0.02, "region A kept: {a_before} -> {a_after}");
+    assert!(
+        a_after <= a_before + 0.02,
+        "region A kept: {a_before} -> {a_after}"
+    );
     assert!(b_after < 0.1, "region B learned: error {b_after}");
     assert_eq!(kept, a_ids.len(), "A's exemplars far from B all survive");
 }
@@ -85,7 +92,10 @@ fn recovery_on_rotation(variant: Variant) -> usize {
 fn follows_an_abrupt_rotation_faster_than_the_paper() {
     let paper = recovery_on_rotation(Variant::Paper);
     let improved = recovery_on_rotation(Variant::Improved);
-    assert!(improved < paper, "observations to recover: improved {improved}, paper {paper}");
+    assert!(
+        improved < paper,
+        "observations to recover: improved {improved}, paper {paper}"
+    );
 }
 
 #[test]
@@ -97,7 +107,10 @@ fn follows_the_gripper_jam_faster_than_the_paper() {
             ..JamExperimentConfig::default()
         };
         let jam_at = config.jam_at.unwrap();
-        let curve = JamExperiment::new(config, params(variant)).unwrap().run_to_end().unwrap();
+        let curve = JamExperiment::new(config, params(variant))
+            .unwrap()
+            .run_to_end()
+            .unwrap();
         let settled = curve.iter().rfind(|p| p.trial <= jam_at).unwrap().error;
         curve
             .iter()
@@ -105,7 +118,10 @@ fn follows_the_gripper_jam_faster_than_the_paper() {
             .map_or(usize::MAX, |p| p.trial - jam_at)
     };
     let (paper, improved) = (recovery(Variant::Paper), recovery(Variant::Improved));
-    assert!(improved < paper, "trials to recover: improved {improved}, paper {paper}");
+    assert!(
+        improved < paper,
+        "trials to recover: improved {improved}, paper {paper}"
+    );
 }
 
 #[test]
@@ -131,6 +147,14 @@ fn store_stays_bounded_under_label_noise() {
     // but contradicted neighbours decay faster; it levels off below 1.2 times
     // the paper's largest store, in the last quarter as in the first half.
     let bound = paper_max * 6 / 5;
-    assert!(max(&improved[..10_000]) <= bound, "{} > {bound}", max(&improved[..10_000]));
-    assert!(max(&improved[15_000..]) <= bound, "{} > {bound}", max(&improved[15_000..]));
+    assert!(
+        max(&improved[..10_000]) <= bound,
+        "{} > {bound}",
+        max(&improved[..10_000])
+    );
+    assert!(
+        max(&improved[15_000..]) <= bound,
+        "{} > {bound}",
+        max(&improved[15_000..])
+    );
 }
