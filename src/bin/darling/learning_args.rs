@@ -4,7 +4,7 @@
 //! given over the paper's defaults and runs the core's single validation.
 
 use anyhow::Context;
-use darling_grasp::core::{LearnerParams, LearnerValidParams};
+use darling_grasp::core::{LearnerParams, LearnerValidParams, Variant};
 
 /// Flags for every learning parameter; unset flags keep the paper's defaults.
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -39,6 +39,12 @@ pub struct LearningArgs {
     /// Dimensions halved by one 2^k split (the widest ones), in [1, 8]. [default: 4]
     #[arg(long, value_name = "S")]
     pub max_split_dims: Option<usize>,
+    /// Learning rules: `paper` (the 1993 algorithm) or `improved`. [default: paper]
+    #[arg(long, value_name = "V")]
+    pub variant: Option<Variant>,
+    /// Improved variant: forgetting rate of a contradicted neighbour, in (0, 1]. [default: 0.5]
+    #[arg(long, value_name = "T")]
+    pub tau_contradicted: Option<f64>,
 }
 
 impl LearningArgs {
@@ -58,7 +64,9 @@ impl LearningArgs {
             rebuild_every,
             bin_size,
             max_depth,
-            max_split_dims
+            max_split_dims,
+            variant,
+            tau_contradicted
         );
         p.check().context("invalid learning parameter")
     }

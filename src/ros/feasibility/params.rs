@@ -4,12 +4,12 @@
 use ros2_client::ParameterValue;
 
 use crate::core::params::{COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
-use crate::core::{LearnerParams, LearnerValidParams};
+use crate::core::{LearnerParams, LearnerValidParams, Variant};
 use crate::ros::param_store::{ParamSpec, ParamStore, Range};
 
 /// Names of the parameters that feed [`LearnerParams`]; a change to any of
 /// them relabels every map (rebuild in the background).
-pub const LEARNING: [&str; 10] = [
+pub const LEARNING: [&str; 12] = [
     "alpha",
     "p_min",
     "p_max",
@@ -20,6 +20,8 @@ pub const LEARNING: [&str; 10] = [
     "bin_size",
     "max_depth",
     "max_split_dims",
+    "variant",
+    "tau_contradicted",
 ];
 
 fn double(
@@ -142,6 +144,23 @@ pub fn specs() -> Vec<ParamSpec> {
             MAX_SPLIT_DIMS_LIMIT as i64,
             "A 2^k split divides at most this many of the widest dimensions",
         ),
+        ParamSpec {
+            name: "variant",
+            description: "Learning rules: paper (the 1993 algorithm) or improved (outcome-aware forgetting, \
+                          m from the recently reached store, nearest-outcome labels for empty regions)",
+            constraints: "paper or improved",
+            read_only: false,
+            range: Range::None,
+            default: ParameterValue::String(d.variant().name().into()),
+        },
+        double(
+            "tau_contradicted",
+            d.tau_contradicted(),
+            0.0,
+            1.0,
+            "Improved variant: forgetting rate of a neighbour whose outcome the new one contradicts",
+            "(0, 1]",
+        ),
         read_only(
             "outcome_topics",
             ParameterValue::StringArray(vec!["/grasp_outcomes".into()]),
@@ -211,6 +230,18 @@ pub fn learner_params(
             .unwrap_or(0)
     };
     let count = |name: &str| usize::try_from(get_i(name)).unwrap_or(0);
+    let variant = changes
+        .iter()
+        .rev()
+        .find(|(n, _)| n == "variant")
+        .map(|(_, v)| match v {
+            ParameterValue::String(s) => s.as_str(),
+            _ => "",
+        })
+        .or_else(|| store.string("variant"))
+        .unwrap_or("")
+        .parse::<Variant>()
+        .map_err(|e| e.to_string())?;
     LearnerParams::default()
         .alpha(get_f("alpha"))
         .p_min(get_f("p_min"))
@@ -222,6 +253,33 @@ pub fn learner_params(
         .bin_size(count("bin_size"))
         .max_depth(u32::try_from(get_i("max_depth")).unwrap_or(u32::MAX))
         .max_split_dims(count("max_split_dims"))
+        .variant(variant)
+        .tau_contradicted(get_f("tau_contradicted"))
         .check()
         .map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn with(name: &str, value: ParameterValue) -> Result<LearnerValidParams, String> {
+        learner_params(&ParamStore::new(specs()), &[(name.to_string(), value)])
+    }
+
+    #[test]
+    fn variant_defaults_to_paper_and_is_validated_with_the_others() {
+        let store = ParamStore::new(specs());
+        assert_eq!(learner_params(&store, &[]).unwrap().variant(), Variant::Paper);
+        let improved = with("variant", ParameterValue::String("improved".into())).unwrap();
+        assert_eq!(improved.variant(), Variant::Improved);
+        assert_eq!(
+            with("variant", ParameterValue::String("fast".into())).unwrap_err(),
+            "variant must be one of paper, improved, got \"fast\""
+        );
+        assert_eq!(
+            with("tau_contradicted", ParameterValue::Double(0.0)).unwrap_err(),
+            "tau_contradicted must be in (0, 1], got 0"
+        );
+    }
 }
