@@ -41,11 +41,15 @@ impl Confidence {
 
 /// Which forgetting rule a learner follows.
 ///
-/// `Paper` is eq. 3 and 4 exactly as published. `Improved` adds outcome-aware
-/// forgetting ([`crate::core::forgetting::outcome_aware`]): a neighbour whose
-/// outcome the new observation contradicts decays at the faster rate
-/// `tau_contradicted`, so an abrupt change and label noise are forgotten
-/// sooner, while regions no new observation reaches still keep their weight.
+/// `Paper` is the algorithm exactly as published. `Improved` changes three
+/// rules: a neighbour whose outcome the new observation contradicts decays at
+/// the faster rate `tau_contradicted`
+/// ([`crate::core::forgetting::outcome_aware`]); m counts only the part of
+/// the store new observations recently reached
+/// ([`crate::core::forgetting::recently_reached`]), so a newly sampled region
+/// is not starved; and an empty 2^k child takes the outcome of its parent's
+/// exemplar nearest to its centre instead of failure. Regions no new
+/// observation reaches keep their weight under both.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Variant {
     /// The 1993 rules, bit for bit. The core's default.

@@ -8,10 +8,11 @@
 //! decays with the same truncated quadratic of eq. 4 but the faster rate
 //! `tau_contradicted`; a confirmed neighbour decays at τ as in the paper.
 //!
-//! The neighbourhood (m = β·N, eq. 4's rim) is unchanged, so the rule stays
-//! local: an exemplar that no new observation's neighbourhood reaches keeps
-//! its weight forever. Every neighbour still decays at least as fast as the
-//! paper's, so the store stays bounded by the paper's asymptote (fig. 8).
+//! The shape of the neighbourhood (the m nearest, eq. 4's rim) is unchanged,
+//! so the rule stays local: an exemplar that no new observation's
+//! neighbourhood reaches keeps its weight forever. For the same m every
+//! neighbour decays at least as fast as in the paper, so this rule alone
+//! never lets the store outgrow the paper's asymptote (fig. 8).
 
 use super::forgetting_coefficient;
 
