@@ -56,6 +56,14 @@ pub enum CoreError {
         /// The offending value.
         value: f64,
     },
+    /// An attribute so large that squared distances would overflow.
+    #[error("attribute {index} must be at most 1e150 in magnitude, got {value:e}")]
+    TooLarge {
+        /// 0-based attribute index.
+        index: usize,
+        /// The offending value.
+        value: f64,
+    },
     /// A learner needs at least one attribute.
     #[error("a learner needs at least one attribute, got 0")]
     NoAttributes,

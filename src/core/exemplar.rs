@@ -90,7 +90,17 @@ impl TrainingSet {
     }
 }
 
-/// Checks that a point has `dims` finite attributes.
+/// Largest attribute magnitude a point may have.
+///
+/// Forgetting compares squared distances; two coordinates up to this far
+/// apart square to at most 4e300, so a sum over any practical number of
+/// attributes stays finite. Beyond it the distances overflow to infinity
+/// and eq. 4's ratio d²ₖ/d²ₘ becomes ∞/∞ = NaN, a weight that is never
+/// deleted.
+pub const MAX_ABS_ATTRIBUTE: f64 = 1e150;
+
+/// Checks that a point has `dims` finite attributes of magnitude at most
+/// [`MAX_ABS_ATTRIBUTE`].
 pub fn check_point(point: &[f64], dims: usize) -> Result<(), CoreError> {
     if point.len() != dims {
         return Err(CoreError::WrongLength {
@@ -98,11 +108,13 @@ pub fn check_point(point: &[f64], dims: usize) -> Result<(), CoreError> {
             got: point.len(),
         });
     }
-    match point.iter().position(|v| !v.is_finite()) {
-        Some(index) => Err(CoreError::NotFinite {
-            index,
-            value: point[index],
-        }),
-        None => Ok(()),
+    for (index, &value) in point.iter().enumerate() {
+        if !value.is_finite() {
+            return Err(CoreError::NotFinite { index, value });
+        }
+        if value.abs() > MAX_ABS_ATTRIBUTE {
+            return Err(CoreError::TooLarge { index, value });
+        }
     }
+    Ok(())
 }

@@ -293,4 +293,19 @@ mod tests {
         assert_eq!(store.len(), 1);
         assert_eq!(store.next_id(), 1);
     }
+
+    #[test]
+    fn refuses_coordinates_whose_squared_distances_overflow() {
+        // Regression: 1e200 is finite, but its squared distance to anything
+        // is infinite, eq. 4's ratio became inf/inf and the weight NaN.
+        let params = LearnerValidParams::default();
+        let mut store = ExemplarStore::new(2);
+        store.observe(&[0.01, 0.02], true, &params).unwrap();
+        let err = store.observe(&[1e200, 1e200], true, &params).unwrap_err();
+        assert!(matches!(err, CoreError::TooLarge { index: 0, .. }), "{err}");
+        store.observe(&[-1e150, 1e150], true, &params).unwrap();
+        store.observe(&[1e150, -1e150], true, &params).unwrap();
+        assert!(store.iter().all(|e| e.weight.is_finite()));
+        assert_eq!(store.next_id(), 3);
+    }
 }

@@ -10,6 +10,8 @@ use std::io::Read;
 
 use thiserror::Error;
 
+use crate::core::exemplar::MAX_ABS_ATTRIBUTE;
+
 /// A problem in a CSV file, with its place.
 #[derive(Debug, Error)]
 #[non_exhaustive]
@@ -223,8 +225,8 @@ impl<R: Read> Rows<R> {
         std::str::from_utf8(&record[c])
             .ok()
             .and_then(|s| s.parse::<f64>().ok())
-            .filter(|v| v.is_finite())
-            .ok_or_else(|| self.cell(record, c, "a finite number"))
+            .filter(|v| v.is_finite() && v.abs() <= MAX_ABS_ATTRIBUTE)
+            .ok_or_else(|| self.cell(record, c, "a finite number of magnitude at most 1e150"))
     }
 
     fn outcome(&self, record: &csv::ByteRecord, c: usize) -> Result<bool, CsvError> {
@@ -293,11 +295,11 @@ mod tests {
             ("a,success\n1,1\n2\n", "S.csv:3: expected 2 columns, got 1"),
             (
                 "a,success\n1,1\nNaN,0\n",
-                "S.csv:3: column 1 (a): expected a finite number, got \"NaN\"",
+                "S.csv:3: column 1 (a): expected a finite number of magnitude at most 1e150, got \"NaN\"",
             ),
             (
                 "a,success\ninf,0\n",
-                "S.csv:2: column 1 (a): expected a finite number, got \"inf\"",
+                "S.csv:2: column 1 (a): expected a finite number of magnitude at most 1e150, got \"inf\"",
             ),
             (
                 "a,success\n1,2\n",
@@ -305,7 +307,13 @@ mod tests {
             ),
             (
                 "a,success\nx,1\n",
-                "S.csv:2: column 1 (a): expected a finite number, got \"x\"",
+                "S.csv:2: column 1 (a): expected a finite number of magnitude at most 1e150, got \"x\"",
+            ),
+            (
+                // Regression: finite but so large that forgetting's squared
+                // distances overflowed and the replay learned NaN weights.
+                "a,success\n1e200,1\n",
+                "S.csv:2: column 1 (a): expected a finite number of magnitude at most 1e150, got \"1e200\"",
             ),
         ];
         for (text, message) in cases {

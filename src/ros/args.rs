@@ -473,20 +473,27 @@ impl NodeSetup {
 ///
 /// As in rcl: a key without a leading `/` is taken from the root; `*`
 /// matches one name token and `**` any number of tokens (including none).
+///
+/// Matched token by token over a table rather than by backtracking, so a
+/// key with many `**` costs `O(pattern tokens × name tokens)`, not an
+/// exponential search.
 pub fn node_pattern_matches(pattern: &str, fqn: &str) -> bool {
-    let pattern = pattern.trim_start_matches('/');
-    let p: Vec<&str> = pattern.split('/').collect();
     let n: Vec<&str> = fqn.trim_start_matches('/').split('/').collect();
-    fn go(p: &[&str], n: &[&str]) -> bool {
-        match (p.first(), n.first()) {
-            (None, None) => true,
-            (Some(&"**"), _) => go(&p[1..], n) || (!n.is_empty() && go(p, &n[1..])),
-            (Some(&"*"), Some(_)) => go(&p[1..], &n[1..]),
-            (Some(a), Some(b)) if a == b => go(&p[1..], &n[1..]),
-            _ => false,
+    // matched[j]: the pattern tokens so far match the first j name tokens.
+    let mut matched = vec![false; n.len() + 1];
+    matched[0] = true;
+    for token in pattern.trim_start_matches('/').split('/') {
+        let mut next = vec![false; n.len() + 1];
+        for j in 0..=n.len() {
+            next[j] = match token {
+                "**" => matched[j] || (j > 0 && next[j - 1]),
+                "*" => j > 0 && matched[j - 1],
+                t => j > 0 && matched[j - 1] && n[j - 1] == t,
+            };
         }
+        matched = next;
     }
-    go(&p, &n)
+    matched[n.len()]
 }
 
 #[cfg(test)]
@@ -676,6 +683,19 @@ mod tests {
         assert!(node_pattern_matches("/**/n", "/n"));
         assert!(node_pattern_matches("/**/n", "/a/b/n"));
         assert!(!node_pattern_matches("/**/m", "/a/b/n"));
+    }
+
+    #[test]
+    fn many_double_wildcards_match_in_polynomial_time() {
+        // Regression: backtracking took minutes on 22 `**` against a
+        // 23-token name; the table takes microseconds.
+        let fqn = format!("/{}/n", (0..22).map(|i| format!("a{i}")).collect::<Vec<_>>().join("/"));
+        let miss = format!("{}/x", ["**"; 22].join("/"));
+        let hit = format!("{}/n", ["**"; 22].join("/"));
+        let start = std::time::Instant::now();
+        assert!(!node_pattern_matches(&miss, &fqn));
+        assert!(node_pattern_matches(&hit, &fqn));
+        assert!(start.elapsed() < std::time::Duration::from_secs(1));
     }
 
     #[test]

@@ -37,7 +37,7 @@ pub fn parse_params_file(text: &str, path: &Path) -> Result<Vec<FileParam>, Para
         path: path.to_owned(),
         why,
     };
-    let doc: Value = serde_yaml_ng::from_str(text).map_err(|e| err(e.to_string()))?;
+    let doc = parse_yaml(text).map_err(err)?;
     let mut out = Vec::new();
     match doc {
         Value::Mapping(_) => walk_nodes(&doc, "", &mut out).map_err(err)?,
@@ -111,12 +111,37 @@ fn key_string(k: &Value) -> Result<String, String> {
 /// `true` is a bool, `3` an integer, `0.5` a double, `[a, b]` an array,
 /// anything else a string.
 pub fn parse_value(text: &str) -> Result<ParameterValue, String> {
-    let v: Value = serde_yaml_ng::from_str(text).map_err(|e| e.to_string())?;
-    match v {
+    match parse_yaml(text)? {
         // An empty value is the empty string, not "no value".
         Value::Null if text.trim().is_empty() => Ok(ParameterValue::String(String::new())),
         v => from_yaml(&v),
     }
+}
+
+/// Deepest nesting of `[`/`{` accepted, the YAML parser's own recursion limit.
+const MAX_FLOW_DEPTH: usize = 128;
+
+/// Parses YAML text, refusing deep flow nesting before the parser sees it.
+///
+/// The parser stops at its recursion limit, but only after a scan whose
+/// time grows with the square of the nesting depth: 40 KB of `[` took
+/// minutes. Brackets are counted even inside quotes, so a string value
+/// holding more than [`MAX_FLOW_DEPTH`] unmatched `[` is refused too.
+fn parse_yaml(text: &str) -> Result<Value, String> {
+    let mut depth = 0usize;
+    for b in text.bytes() {
+        match b {
+            b'[' | b'{' => depth += 1,
+            b']' | b'}' => depth = depth.saturating_sub(1),
+            _ => continue,
+        }
+        if depth > MAX_FLOW_DEPTH {
+            return Err(format!(
+                "'[' and '{{' nested deeper than {MAX_FLOW_DEPTH} levels"
+            ));
+        }
+    }
+    serde_yaml_ng::from_str(text).map_err(|e| e.to_string())
 }
 
 fn from_yaml(v: &Value) -> Result<ParameterValue, String> {
@@ -219,6 +244,11 @@ mod tests {
         assert!(parse_value("[1, a]").is_err());
         assert!(parse_value("[]").is_err());
         assert!(parse_value("{a: 1}").is_err());
+        assert!(parse_value(&"[".repeat(40_000)).unwrap_err().contains("nested deeper"));
+        assert_eq!(
+            parse_value(&format!("{}1{}", "[".repeat(128), "]".repeat(128))).unwrap_err(),
+            "array elements must all be bools, all numbers or all strings"
+        );
     }
 
     #[test]
@@ -251,6 +281,8 @@ mod tests {
             ("ros__parameters:\n  a: 1\n", "under a node name"),
             ("n:\n  ros__parameters:\n    a: [1, x]\n", "parameter 'a'"),
             ("n: [unclosed\n", "f.yaml"),
+            // Regression: 40,000 levels took the parser minutes to refuse.
+            (&format!("n:\n  ros__parameters:\n    p: {}\n", "[{a: ".repeat(20_000)), "nested deeper"),
         ] {
             let err = parse_params_file(text, Path::new("f.yaml")).unwrap_err();
             assert!(err.to_string().contains(needle), "{text:?}: {err}");

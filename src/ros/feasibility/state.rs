@@ -35,6 +35,14 @@ pub enum Rejection {
         /// The value.
         value: f64,
     },
+    /// An extent beyond [`MAX_EXTENT_M`].
+    #[error("object_extents[{index}] must be at most {MAX_EXTENT_M} m, got {value:e}")]
+    TooLarge {
+        /// Position in the array.
+        index: usize,
+        /// The value.
+        value: f64,
+    },
     /// Extents not in canonical order.
     #[error("object_extents must be sorted a_x <= a_y <= a_z, got {0:?}")]
     NotSorted(Vec<f64>),
@@ -72,6 +80,7 @@ impl Rejection {
             Rejection::WrongLength(_) => "wrong_length",
             Rejection::NotFinite { .. } => "not_finite",
             Rejection::NotPositive { .. } => "not_positive",
+            Rejection::TooLarge { .. } => "too_large",
             Rejection::NotSorted(_) => "not_sorted",
             Rejection::UnknownOrientation { .. } => "unknown_orientation",
             Rejection::UnknownApproach { .. } => "unknown_approach",
@@ -80,7 +89,27 @@ impl Rejection {
     }
 }
 
-/// Checks extents: exactly 3 finite values > 0 in ascending order.
+/// Largest object extent accepted, in meters.
+///
+/// No gripper closes on an object this long; a larger value is an encoding
+/// or unit error. It also keeps learned points far inside the core's
+/// numeric limit ([`crate::core::exemplar::MAX_ABS_ATTRIBUTE`]).
+pub const MAX_EXTENT_M: f64 = 100.0;
+
+/// Longest name echoed back in a rejection; a hostile multi-megabyte name
+/// would otherwise be copied into every log line and response.
+const ECHO_MAX_CHARS: usize = 64;
+
+/// `s` as echoed in a message: cut to [`ECHO_MAX_CHARS`] characters.
+fn echo(s: &str) -> String {
+    match s.char_indices().nth(ECHO_MAX_CHARS) {
+        Some((end, _)) => format!("{}... ({} bytes)", &s[..end], s.len()),
+        None => s.to_owned(),
+    }
+}
+
+/// Checks extents: exactly 3 finite values in (0, [`MAX_EXTENT_M`]] in
+/// ascending order.
 pub fn check_extents(extents: &[f64]) -> Result<[f64; 3], Rejection> {
     let [a, b, c] = extents else {
         return Err(Rejection::WrongLength(extents.len()));
@@ -91,6 +120,9 @@ pub fn check_extents(extents: &[f64]) -> Result<[f64; 3], Rejection> {
         }
         if value <= 0.0 {
             return Err(Rejection::NotPositive { index, value });
+        }
+        if value > MAX_EXTENT_M {
+            return Err(Rejection::TooLarge { index, value });
         }
     }
     if !(a <= b && b <= c) {
@@ -227,12 +259,12 @@ impl FeasibilityState {
         }
         if !self.maps.maps().iter().any(|m| m.orientation() == orientation) {
             return Err(Rejection::UnknownOrientation {
-                given: orientation.to_owned(),
+                given: echo(orientation),
                 known: self.known(|m| m.orientation()),
             });
         }
         Err(Rejection::UnknownApproach {
-            given: approach.to_owned(),
+            given: echo(approach),
             known: self.known(|m| m.approach()),
         })
     }
@@ -257,7 +289,7 @@ impl FeasibilityState {
         let ids = self.trial_ids.entry(outcome.source.clone()).or_default();
         if !ids.insert(outcome.trial_id) {
             return Err(Rejection::Duplicate {
-                source_name: outcome.source.clone(),
+                source_name: echo(&outcome.source),
                 trial_id: outcome.trial_id,
             });
         }
@@ -341,7 +373,10 @@ impl FeasibilityState {
             let known = self.known(|m| m.orientation());
             return R::error(
                 R::STATUS_UNKNOWN_ORIENTATION,
-                format!("unknown orientation '{o}', expected one of {known} or empty for all"),
+                format!(
+                    "unknown orientation '{}', expected one of {known} or empty for all",
+                    echo(o)
+                ),
             );
         }
         if let Some(a) = approach
@@ -350,7 +385,10 @@ impl FeasibilityState {
             let known = self.known(|m| m.approach());
             return R::error(
                 R::STATUS_UNKNOWN_APPROACH,
-                format!("unknown approach '{a}', expected one of {known} or empty for all"),
+                format!(
+                    "unknown approach '{}', expected one of {known} or empty for all",
+                    echo(a)
+                ),
             );
         }
         match self.maps.rank(&extents, orientation, approach) {
@@ -491,6 +529,41 @@ mod tests {
         );
         assert_eq!(s.counters.accepted, 1);
         assert_eq!(s.counters.rejected_total(), 8);
+    }
+
+    #[test]
+    fn absurd_extents_and_huge_names_are_refused_briefly() {
+        // Regression: 1e200 m was accepted; its squared distances overflowed
+        // and forgetting stored a NaN weight that was never deleted.
+        let mut s = state(100);
+        s.ingest(&outcome(1, vec![0.01, 0.02, 0.03], true)).unwrap();
+        let err = s.ingest(&outcome(2, vec![1e200, 1e200, 1e200], true)).unwrap_err();
+        assert_eq!(err.kind(), "too_large", "{err}");
+        assert!(err.to_string().contains("object_extents[0]"), "{err}");
+        assert!(s.ingest(&outcome(3, vec![0.01, 0.02, MAX_EXTENT_M], true)).is_ok());
+        assert_eq!(s.counters.accepted, 2);
+        let weights_ok = s
+            .maps()
+            .maps()
+            .iter()
+            .flat_map(|m| m.learner().exemplars())
+            .all(|e| e.weight.is_finite());
+        assert!(weights_ok);
+        // A megabyte-long name is echoed cut short.
+        let huge = "w".repeat(1 << 20);
+        let err = s
+            .ingest(&GraspOutcome {
+                orientation: huge.clone(),
+                ..outcome(4, vec![0.01, 0.02, 0.03], true)
+            })
+            .unwrap_err();
+        assert!(err.to_string().len() < 300, "{} bytes", err.to_string().len());
+        let r = s.query(&GraspFeasibilityRequest {
+            object_extents: vec![0.01, 0.02, 0.03],
+            approach: huge,
+            ..Default::default()
+        });
+        assert!(r.message.contains("approach") && r.message.len() < 300);
     }
 
     #[test]

@@ -13,7 +13,9 @@ use crate::ros::std_msgs::Time;
 
 /// A bad `combinations` entry.
 #[derive(Debug, Clone, thiserror::Error, PartialEq)]
-#[error("bad combination '{given}': expected \"orientation/approach\" such as \"z_up/z\" ({why})")]
+#[error(
+    "parameter 'combinations': bad entry '{given}': expected \"orientation/approach\" such as \"z_up/z\" ({why})"
+)]
 pub struct BadCombination {
     /// The entry.
     pub given: String,
