@@ -689,7 +689,10 @@ mod tests {
     fn many_double_wildcards_match_in_polynomial_time() {
         // Regression: backtracking took minutes on 22 `**` against a
         // 23-token name; the table takes microseconds.
-        let fqn = format!("/{}/n", (0..22).map(|i| format!("a{i}")).collect::<Vec<_>>().join("/"));
+        let fqn = format!(
+            "/{}/n",
+            (0..22).map(|i| format!("a{i}")).collect::<Vec<_>>().join("/")
+        );
         let miss = format!("{}/x", ["**"; 22].join("/"));
         let hit = format!("{}/n", ["**"; 22].join("/"));
         let start = std::time::Instant::now();

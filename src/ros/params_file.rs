@@ -136,9 +136,7 @@ fn parse_yaml(text: &str) -> Result<Value, String> {
             _ => continue,
         }
         if depth > MAX_FLOW_DEPTH {
-            return Err(format!(
-                "'[' and '{{' nested deeper than {MAX_FLOW_DEPTH} levels"
-            ));
+            return Err(format!("'[' and '{{' nested deeper than {MAX_FLOW_DEPTH} levels"));
         }
     }
     serde_yaml_ng::from_str(text).map_err(|e| e.to_string())
@@ -244,7 +242,11 @@ mod tests {
         assert!(parse_value("[1, a]").is_err());
         assert!(parse_value("[]").is_err());
         assert!(parse_value("{a: 1}").is_err());
-        assert!(parse_value(&"[".repeat(40_000)).unwrap_err().contains("nested deeper"));
+        assert!(
+            parse_value(&"[".repeat(40_000))
+                .unwrap_err()
+                .contains("nested deeper")
+        );
         assert_eq!(
             parse_value(&format!("{}1{}", "[".repeat(128), "]".repeat(128))).unwrap_err(),
             "array elements must all be bools, all numbers or all strings"
@@ -282,7 +284,10 @@ mod tests {
             ("n:\n  ros__parameters:\n    a: [1, x]\n", "parameter 'a'"),
             ("n: [unclosed\n", "f.yaml"),
             // Regression: 40,000 levels took the parser minutes to refuse.
-            (&format!("n:\n  ros__parameters:\n    p: {}\n", "[{a: ".repeat(20_000)), "nested deeper"),
+            (
+                &format!("n:\n  ros__parameters:\n    p: {}\n", "[{a: ".repeat(20_000)),
+                "nested deeper",
+            ),
         ] {
             let err = parse_params_file(text, Path::new("f.yaml")).unwrap_err();
             assert!(err.to_string().contains(needle), "{text:?}: {err}");

@@ -10,12 +10,15 @@ use darling_grasp::io::{read_queries, read_stream};
 use proptest::prelude::*;
 use proptest::sample::select;
 
-use crate::generators::{apply_byte_edits, apply_text_edits, byte_edits, hostile_f64, random_bytes, text_edits};
+use crate::generators::{
+    apply_byte_edits, apply_text_edits, byte_edits, hostile_f64, random_bytes, text_edits,
+};
 use crate::{check, check_reason, fuzz};
 
 const CSV_DICTIONARY: &[&str] = &[
-    ",", "\n", "\r\n", "\"", "\"\"", " ", "\t", "NaN", "nan", "inf", "-inf", "infinity", "1e200", "1e150", "-1e151",
-    "1e-320", "0x10", "1_000", "+1", "-0", "0", "1", "2", "success", "a_x", "\u{feff}", "\u{0}", "#",
+    ",", "\n", "\r\n", "\"", "\"\"", " ", "\t", "NaN", "nan", "inf", "-inf", "infinity", "1e200", "1e150",
+    "-1e151", "1e-320", "0x10", "1_000", "+1", "-0", "0", "1", "2", "success", "a_x", "\u{feff}", "\u{0}",
+    "#",
 ];
 
 fn cell() -> impl Strategy<Value = String> {
@@ -57,7 +60,11 @@ fn bytes(k: usize, outcomes: bool) -> impl Strategy<Value = Vec<u8>> {
 
 #[test]
 fn csv() {
-    let params = LearnerParams::default().rebuild_every(7).bin_size(2).check().expect("valid");
+    let params = LearnerParams::default()
+        .rebuild_every(7)
+        .bin_size(2)
+        .check()
+        .expect("valid");
     let files = (1usize..4).prop_flat_map(|k| (bytes(k, true), bytes(k, false)));
     fuzz("csv", files, |(stream_bytes, query_bytes)| {
         let stream = match read_stream(&stream_bytes[..], "fuzz/S.csv") {
@@ -65,7 +72,9 @@ fn csv() {
             Err(e) => return check_reason(&e.to_string(), &["fuzz/S.csv"]),
         };
         let k = stream.attributes.len();
-        check(k >= 1 && stream.locations.len() == k * stream.len(), || "inconsistent stream".into())?;
+        check(k >= 1 && stream.locations.len() == k * stream.len(), || {
+            "inconsistent stream".into()
+        })?;
         let queries = match read_queries(&query_bytes[..], "fuzz/Q.csv", &stream.attributes) {
             Ok(q) => Some(q),
             Err(e) => {
@@ -80,14 +89,15 @@ fn csv() {
                 .map_err(|e| TestCaseError::fail(format!("row {i} was read but cannot be learned: {e}")))?;
         }
         let theta = params.theta();
-        check(learner.exemplars().all(|e| e.weight >= theta && e.weight <= 1.0), || {
-            "a weight left [theta, 1]".into()
-        })?;
+        check(
+            learner.exemplars().all(|e| e.weight >= theta && e.weight <= 1.0),
+            || "a weight left [theta, 1]".into(),
+        )?;
         if let Some(q) = queries {
             for i in 0..q.len() {
-                learner
-                    .predict(q.point(i))
-                    .map_err(|e| TestCaseError::fail(format!("query {i} was read but cannot be answered: {e}")))?;
+                learner.predict(q.point(i)).map_err(|e| {
+                    TestCaseError::fail(format!("query {i} was read but cannot be answered: {e}"))
+                })?;
             }
         }
         Ok(())

@@ -57,7 +57,11 @@ pub fn hostile_name(known: &'static [&'static str]) -> impl Strategy<Value = Str
         2 => format!(" {k}"),
         3 => format!("{k}\0"),
         4 => format!("{k}{c}"),
-        5 => k[..k.len() - 1].to_owned(),
+        5 => {
+            let mut s = k.to_owned();
+            s.pop();
+            s
+        }
         6 => format!("{c}{k}"),
         _ => k.replace('_', "-"),
     });

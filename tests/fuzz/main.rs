@@ -47,9 +47,9 @@ fn env_or<T: std::str::FromStr>(name: &str, default: T) -> T {
 fn seed(target: &str) -> u64 {
     env_or(
         "DARLING_FUZZ_SEED",
-        target
-            .bytes()
-            .fold(0xcbf2_9ce4_8422_2325u64, |h, b| (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)),
+        target.bytes().fold(0xcbf2_9ce4_8422_2325u64, |h, b| {
+            (h ^ u64::from(b)).wrapping_mul(0x100_0000_01b3)
+        }),
     )
 }
 
@@ -126,7 +126,10 @@ where
     if let Err(e) = result {
         panic!("fuzz {target} (seed {seed}): {e}");
     }
-    assert!(n >= u64::from(cases), "fuzz {target}: only {n} of {cases} cases ran");
+    assert!(
+        n >= u64::from(cases),
+        "fuzz {target}: only {n} of {cases} cases ran"
+    );
 }
 
 /// The input as the watchdog prints it: its Debug form, cut to 4,000 characters.
@@ -138,7 +141,10 @@ fn shown(value: &impl Debug) -> String {
         fn write_str(&mut self, s: &str) -> std::fmt::Result {
             if self.0.len() + s.len() > self.1 {
                 let room = self.1.saturating_sub(self.0.len());
-                let end = (0..=room.min(s.len())).rev().find(|&i| s.is_char_boundary(i)).unwrap_or(0);
+                let end = (0..=room.min(s.len()))
+                    .rev()
+                    .find(|&i| s.is_char_boundary(i))
+                    .unwrap_or(0);
                 self.0.push_str(&s[..end]);
                 return Err(std::fmt::Error);
             }

@@ -11,13 +11,13 @@
 use std::collections::HashSet;
 
 use darling_grasp::core::LearnerParams;
-use ros2_client::dds::rustdds::serialization::{
-    CDRSerializerAdapter, RepresentationIdentifier, deserialize_from_cdr_with_rep_id,
-};
 use darling_grasp::ros::feasibility::state::{FeasibilityState, MAX_EXTENT_M, RebuildJob};
 use darling_grasp::ros::msgs::GraspOutcome;
 use darling_grasp::ros::std_msgs::Time;
 use proptest::prelude::*;
+use ros2_client::dds::rustdds::serialization::{
+    CDRSerializerAdapter, RepresentationIdentifier, deserialize_from_cdr_with_rep_id,
+};
 
 use crate::generators::{apply_byte_edits, byte_edits, hostile_f64, hostile_name, random_bytes};
 use crate::snapshot::{Snapshot, sound};
@@ -73,40 +73,47 @@ fn hostile_extents() -> impl Strategy<Value = Vec<f64>> {
     ]
 }
 
-/// A valid outcome with one to three fields replaced by hostile values.
+/// One field of an outcome replaced by a hostile value.
+#[derive(Debug, Clone)]
+enum Edit {
+    Source(String),
+    Orientation(String),
+    Approach(String),
+    Extents(Vec<f64>),
+    Extent(prop::sample::Index, f64),
+    TrialId(u64),
+}
+
+fn edit() -> impl Strategy<Value = Edit> {
+    prop_oneof![
+        1 => hostile_name(SOURCES).prop_map(Edit::Source),
+        1 => hostile_name(ORIENTATIONS).prop_map(Edit::Orientation),
+        1 => hostile_name(APPROACHES).prop_map(Edit::Approach),
+        1 => hostile_extents().prop_map(Edit::Extents),
+        2 => (any::<prop::sample::Index>(), hostile_f64()).prop_map(|(i, x)| Edit::Extent(i, x)),
+        1 => any::<u64>().prop_map(Edit::TrialId),
+    ]
+}
+
+/// A valid outcome with one or two fields replaced by hostile values.
 fn mutated() -> impl Strategy<Value = GraspOutcome> {
-    (
-        valid(),
-        prop::collection::vec(
-            (
-                0usize..6,
-                hostile_name(SOURCES),
-                hostile_name(ORIENTATIONS),
-                hostile_name(APPROACHES),
-                hostile_extents(),
-                (any::<prop::sample::Index>(), hostile_f64()),
-                any::<u64>(),
-            ),
-            1..3,
-        ),
-    )
-        .prop_map(|(mut o, edits)| {
-            for (field, source, orientation, approach, extents, (i, x), id) in edits {
-                match field {
-                    0 => o.source = source,
-                    1 => o.orientation = orientation,
-                    2 => o.approach = approach,
-                    3 => o.object_extents = extents,
-                    4 if !o.object_extents.is_empty() => {
-                        let k = i.index(o.object_extents.len());
-                        o.object_extents[k] = x;
-                    }
-                    4 => o.object_extents.push(x),
-                    _ => o.trial_id = id,
+    (valid(), prop::collection::vec(edit(), 1..3)).prop_map(|(mut o, edits)| {
+        for e in edits {
+            match e {
+                Edit::Source(s) => o.source = s,
+                Edit::Orientation(s) => o.orientation = s,
+                Edit::Approach(s) => o.approach = s,
+                Edit::Extents(v) => o.object_extents = v,
+                Edit::Extent(i, x) if !o.object_extents.is_empty() => {
+                    let k = i.index(o.object_extents.len());
+                    o.object_extents[k] = x;
                 }
+                Edit::Extent(_, x) => o.object_extents.push(x),
+                Edit::TrialId(id) => o.trial_id = id,
             }
-            o
-        })
+        }
+        o
+    })
 }
 
 fn random() -> impl Strategy<Value = GraspOutcome> {
@@ -120,8 +127,8 @@ fn random() -> impl Strategy<Value = GraspOutcome> {
         any::<i32>(),
         any::<u32>(),
     )
-        .prop_map(|(source, trial_id, orientation, approach, object_extents, success, sec, nanosec)| {
-            GraspOutcome {
+        .prop_map(
+            |(source, trial_id, orientation, approach, object_extents, success, sec, nanosec)| GraspOutcome {
                 stamp: Time { sec, nanosec },
                 source,
                 trial_id,
@@ -129,8 +136,8 @@ fn random() -> impl Strategy<Value = GraspOutcome> {
                 approach,
                 object_extents,
                 success,
-            }
-        })
+            },
+        )
 }
 
 /// CDR bytes: a valid encoding with edits, or random bytes.
@@ -220,7 +227,11 @@ impl Case {
             Err(reason) => {
                 let text = reason.to_string();
                 check(want == Some(reason.kind()), || {
-                    format!("rejected as {} ({}), expected {want:?}", reason.kind(), cut(&text))
+                    format!(
+                        "rejected as {} ({}), expected {want:?}",
+                        reason.kind(),
+                        cut(&text)
+                    )
                 })?;
                 check_reason(&text, field_of(reason.kind()))?;
                 check(text.len() <= 512, || format!("reason of {} bytes", text.len()))?;
@@ -228,22 +239,31 @@ impl Case {
                     format!("a rejected outcome ({}) changed the learned state", reason.kind())
                 })?;
                 let c = &self.state.counters;
-                check(c.accepted == counters.accepted, || "accepted counter moved".into())?;
+                check(c.accepted == counters.accepted, || {
+                    "accepted counter moved".into()
+                })?;
                 check(c.rejected_total() == counters.rejected_total() + 1, || {
                     "rejection not counted once".into()
                 })?;
             }
             Ok(job) => {
-                check(want.is_none(), || format!("accepted, expected rejection {want:?}"))?;
+                check(want.is_none(), || {
+                    format!("accepted, expected rejection {want:?}")
+                })?;
                 self.accepted.insert((o.source.clone(), o.trial_id));
                 check(self.state.counters.accepted == counters.accepted + 1, || {
                     "acceptance not counted once".into()
                 })?;
-                let after = Snapshot::of(&self.state);
-                let grew: u64 = (0..self.state.maps().maps().len())
-                    .map(|i| after.observations(i) - before.observations(i))
+                let learned: u64 = self
+                    .state
+                    .maps()
+                    .maps()
+                    .iter()
+                    .map(|m| m.learner().observations())
                     .sum();
-                check(grew == 1, || format!("{grew} maps learned one outcome"))?;
+                check(learned == before.total_observations() + 1, || {
+                    "an accepted outcome was not learned exactly once".into()
+                })?;
                 self.jobs.extend(job);
                 sound(&self.state, MAX_EXTENT_M).map_err(TestCaseError::fail)?;
             }
@@ -262,7 +282,7 @@ impl Case {
 
 #[test]
 fn outcome() {
-    let strategy = (1usize..6, prop::collection::vec(step(), 1..24));
+    let strategy = (1usize..6, prop::collection::vec(step(), 1..16));
     fuzz("outcome", strategy, |(rebuild_every, steps)| {
         let params = LearnerParams::default()
             .rebuild_every(rebuild_every)

@@ -150,7 +150,11 @@ fn values(store: &ParamStore) -> Vec<(String, String)> {
 }
 
 /// Applies one set as the nodes do; checks every verdict.
-fn apply(store: &mut ParamStore, learning: bool, changes: &[(String, ParameterValue)]) -> Result<(), TestCaseError> {
+fn apply(
+    store: &mut ParamStore,
+    learning: bool,
+    changes: &[(String, ParameterValue)],
+) -> Result<(), TestCaseError> {
     let before = values(store);
     let mut checked = Vec::new();
     let mut refused = false;
@@ -158,7 +162,10 @@ fn apply(store: &mut ParamStore, learning: bool, changes: &[(String, ParameterVa
         let verdict = store.check(name, value, false);
         let want = store.spec(name).is_some_and(|s| allowed(s, value, false));
         check(verdict.is_ok() == want, || {
-            format!("check({:?}, {value:?}) = {verdict:?}, expected allowed = {want}", cut(name))
+            format!(
+                "check({:?}, {value:?}) = {verdict:?}, expected allowed = {want}",
+                cut(name)
+            )
         })?;
         match verdict {
             Ok(v) => checked.push((name.clone(), v)),
@@ -180,7 +187,9 @@ fn apply(store: &mut ParamStore, learning: bool, changes: &[(String, ParameterVa
         }
     }
     if refused {
-        return check(values(store) == before, || "a refused set changed stored values".into());
+        return check(values(store) == before, || {
+            "a refused set changed stored values".into()
+        });
     }
     for (name, value) in checked {
         store.store(&name, value);
@@ -188,7 +197,9 @@ fn apply(store: &mut ParamStore, learning: bool, changes: &[(String, ParameterVa
     if let Some(p) = joint {
         // What the learner was given is what the store now holds.
         let stored = params::learner_params(store, &[]).map_err(TestCaseError::fail)?;
-        check(format!("{p:?}") == format!("{stored:?}"), || "learner and store disagree".into())?;
+        check(format!("{p:?}") == format!("{stored:?}"), || {
+            "learner and store disagree".into()
+        })?;
     }
     Ok(())
 }
@@ -198,7 +209,9 @@ fn sound(store: &ParamStore) -> Result<(), TestCaseError> {
     for name in store.names() {
         let spec = store.spec(&name).expect("stored names are declared");
         let value = store.get(&name).expect("listed");
-        check(allowed(spec, value, true), || format!("{name} = {value:?} breaks its declaration"))?;
+        check(allowed(spec, value, true), || {
+            format!("{name} = {value:?} breaks its declaration")
+        })?;
     }
     Ok(())
 }
@@ -212,52 +225,63 @@ fn params() {
         prop::collection::vec(hostile_name(NAMES), 0..3),
         any::<u64>(),
     );
-    fuzz("params", strategy, |(feasibility, overrides, sets, prefixes, depth)| {
-        let specs = if feasibility { params::specs() } else { sim_params::specs() };
-        let mut store = match ParamStore::with_overrides(specs, &overrides) {
-            Ok(store) => store,
-            Err(reason) => {
-                let named: Vec<String> = overrides.iter().map(|(n, _)| format!("'{n}'")).collect();
-                let named: Vec<&str> = named.iter().map(String::as_str).collect();
-                check_reason(&reason, &named)?;
-                return check(reason.starts_with("start-up parameter"), || cut(&reason));
-            }
-        };
-        sound(&store)?;
-        if feasibility && let Err(reason) = params::learner_params(&store, &[]) {
-            // The node refuses to start on these; nothing to set.
-            return check_reason(&reason, &LEARNING);
-        }
-        for set in sets {
-            let changes: Vec<(String, ParameterValue)> = match set {
-                Set::Changes(c) => c,
-                Set::Bytes(bytes) => {
-                    match deserialize_from_cdr_with_rep_id::<SetParametersRequest>(&bytes, RepresentationIdentifier::CDR_LE) {
-                        Ok((req, _)) => req
-                            .parameter
-                            .into_iter()
-                            .map(|p| {
-                                let p: ros2_client::Parameter = p.into();
-                                (p.name, p.value)
-                            })
-                            .collect(),
-                        Err(_) => continue,
-                    }
+    fuzz(
+        "params",
+        strategy,
+        |(feasibility, overrides, sets, prefixes, depth)| {
+            let specs = if feasibility {
+                params::specs()
+            } else {
+                sim_params::specs()
+            };
+            let mut store = match ParamStore::with_overrides(specs, &overrides) {
+                Ok(store) => store,
+                Err(reason) => {
+                    let named: Vec<String> = overrides.iter().map(|(n, _)| format!("'{n}'")).collect();
+                    let named: Vec<&str> = named.iter().map(String::as_str).collect();
+                    check_reason(&reason, &named)?;
+                    return check(reason.starts_with("start-up parameter"), || cut(&reason));
                 }
             };
-            apply(&mut store, feasibility, &changes)?;
             sound(&store)?;
-            if feasibility {
-                check(params::learner_params(&store, &[]).is_ok(), || {
-                    "stored learning parameters fail their joint check".into()
-                })?;
+            if feasibility && let Err(reason) = params::learner_params(&store, &[]) {
+                // The node refuses to start on these; nothing to set.
+                return check_reason(&reason, &LEARNING);
             }
-        }
-        // Read-only services on any names never fail.
-        for name in &prefixes {
-            let _ = store.describe(name);
-        }
-        let _ = store.list(&prefixes, depth % 4);
-        Ok(())
-    });
+            for set in sets {
+                let changes: Vec<(String, ParameterValue)> = match set {
+                    Set::Changes(c) => c,
+                    Set::Bytes(bytes) => {
+                        match deserialize_from_cdr_with_rep_id::<SetParametersRequest>(
+                            &bytes,
+                            RepresentationIdentifier::CDR_LE,
+                        ) {
+                            Ok((req, _)) => req
+                                .parameter
+                                .into_iter()
+                                .map(|p| {
+                                    let p: ros2_client::Parameter = p.into();
+                                    (p.name, p.value)
+                                })
+                                .collect(),
+                            Err(_) => continue,
+                        }
+                    }
+                };
+                apply(&mut store, feasibility, &changes)?;
+                sound(&store)?;
+                if feasibility {
+                    check(params::learner_params(&store, &[]).is_ok(), || {
+                        "stored learning parameters fail their joint check".into()
+                    })?;
+                }
+            }
+            // Read-only services on any names never fail.
+            for name in &prefixes {
+                let _ = store.describe(name);
+            }
+            let _ = store.list(&prefixes, depth % 4);
+            Ok(())
+        },
+    );
 }

@@ -17,10 +17,52 @@ use crate::{check, check_reason, fuzz};
 
 /// Snippets that mean something to YAML or to the parameters layout.
 pub const YAML_DICTIONARY: &[&str] = &[
-    ":", ": ", "\n", "\n  ", "\n    ", "- ", "[", "]", "{", "}", ",", "&a ", "*a", "<<: *a", "!!str ", "!!binary ",
-    "!!float ", "!custom ", "'", "\"", "#", "|", ">", "---\n", "...\n", "~", "null", ".nan", ".inf", "-.inf", "1e999",
-    "0x1F", "0o17", "18446744073709551616", "-9223372036854775809", "true", "yes", "ros__parameters", "/**",
-    "feasibility_node", "*", "alpha", "\t", "\u{feff}", "\u{0}", "? ",
+    ":",
+    ": ",
+    "\n",
+    "\n  ",
+    "\n    ",
+    "- ",
+    "[",
+    "]",
+    "{",
+    "}",
+    ",",
+    "&a ",
+    "*a",
+    "<<: *a",
+    "!!str ",
+    "!!binary ",
+    "!!float ",
+    "!custom ",
+    "'",
+    "\"",
+    "#",
+    "|",
+    ">",
+    "---\n",
+    "...\n",
+    "~",
+    "null",
+    ".nan",
+    ".inf",
+    "-.inf",
+    "1e999",
+    "0x1F",
+    "0o17",
+    "18446744073709551616",
+    "-9223372036854775809",
+    "true",
+    "yes",
+    "ros__parameters",
+    "/**",
+    "feasibility_node",
+    "*",
+    "alpha",
+    "\t",
+    "\u{feff}",
+    "\u{0}",
+    "? ",
 ];
 
 fn scalar() -> impl Strategy<Value = String> {
@@ -35,8 +77,28 @@ fn scalar() -> impl Strategy<Value = String> {
 
 /// A well-formed parameters file with random keys and values.
 pub fn valid_yaml() -> impl Strategy<Value = String> {
-    let key = select(&["/**", "feasibility_node", "gripper_sim", "/robot/feasibility_node", "/*/n", "other"][..]);
-    let name = select(&["alpha", "p_min", "p_max", "rebuild_every", "outcome_topics", "combinations", "group.x", "unknown"][..]);
+    let key = select(
+        &[
+            "/**",
+            "feasibility_node",
+            "gripper_sim",
+            "/robot/feasibility_node",
+            "/*/n",
+            "other",
+        ][..],
+    );
+    let name = select(
+        &[
+            "alpha",
+            "p_min",
+            "p_max",
+            "rebuild_every",
+            "outcome_topics",
+            "combinations",
+            "group.x",
+            "unknown",
+        ][..],
+    );
     prop::collection::vec((key, prop::collection::vec((name, scalar()), 0..4)), 0..3).prop_map(|nodes| {
         let mut text = String::new();
         for (key, params) in nodes {
@@ -57,9 +119,15 @@ pub fn valid_yaml() -> impl Strategy<Value = String> {
 fn alias_bomb(levels: usize, mappings: bool) -> String {
     let item = |i: usize, x: &str| {
         if mappings {
-            format!("{{{}}}", (0..10).map(|k| format!("k{i}_{k}: {x}")).collect::<Vec<_>>().join(", "))
+            format!(
+                "{{{}}}",
+                (0..10)
+                    .map(|k| format!("k{i}_{k}: {x}"))
+                    .collect::<Vec<_>>()
+                    .join(", ")
+            )
         } else {
-            format!("[{}]", vec![x; 10].join(", "))
+            format!("[{}]", [x; 10].join(", "))
         }
     };
     let mut text = format!("n:\n  ros__parameters:\n    a0: &a0 {}\n", item(0, "x"));
@@ -70,7 +138,11 @@ fn alias_bomb(levels: usize, mappings: bool) -> String {
 }
 
 fn nested(depth: usize, open: &str, close: &str) -> String {
-    format!("n:\n  ros__parameters:\n    p: {}{}\n", open.repeat(depth), close.repeat(depth))
+    format!(
+        "n:\n  ros__parameters:\n    p: {}{}\n",
+        open.repeat(depth),
+        close.repeat(depth)
+    )
 }
 
 fn text() -> impl Strategy<Value = String> {
@@ -91,18 +163,24 @@ fn text() -> impl Strategy<Value = String> {
 #[test]
 fn params_file() {
     let path = Path::new("fuzz/params.yaml");
-    fuzz("params_file", (text(), prop_oneof![scalar(), any::<String>()]), |(text, value)| {
-        match parse_params_file(&text, path) {
-            Ok(entries) => {
-                for e in &entries {
-                    check(!e.node.is_empty(), || format!("an entry without a node key: {e:?}"))?;
+    fuzz(
+        "params_file",
+        (text(), prop_oneof![scalar(), any::<String>()]),
+        |(text, value)| {
+            match parse_params_file(&text, path) {
+                Ok(entries) => {
+                    for e in &entries {
+                        check(!e.node.is_empty(), || {
+                            format!("an entry without a node key: {e:?}")
+                        })?;
+                    }
                 }
+                Err(e) => check_reason(&e.to_string(), &["fuzz/params.yaml"])?,
             }
-            Err(e) => check_reason(&e.to_string(), &["fuzz/params.yaml"])?,
-        }
-        if let Err(why) = parse_value(&value) {
-            check(!why.trim().is_empty(), || format!("empty reason for {value:?}"))?;
-        }
-        Ok(())
-    });
+            if let Err(why) = parse_value(&value) {
+                check(!why.trim().is_empty(), || format!("empty reason for {value:?}"))?;
+            }
+            Ok(())
+        },
+    );
 }

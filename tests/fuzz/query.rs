@@ -48,13 +48,13 @@ fn extents() -> impl Strategy<Value = Vec<f64>> {
 }
 
 fn request() -> impl Strategy<Value = GraspFeasibilityRequest> {
-    (extents(), filter(ORIENTATIONS), filter(APPROACHES)).prop_map(|(object_extents, orientation, approach)| {
-        GraspFeasibilityRequest {
+    (extents(), filter(ORIENTATIONS), filter(APPROACHES)).prop_map(
+        |(object_extents, orientation, approach)| GraspFeasibilityRequest {
             object_extents,
             orientation,
             approach,
-        }
-    })
+        },
+    )
 }
 
 fn encode(r: &GraspFeasibilityRequest) -> Vec<u8> {
@@ -116,7 +116,11 @@ fn expected(req: &GraspFeasibilityRequest) -> u8 {
     }
 }
 
-fn judge(state: &RefCell<FeasibilityState>, before: &Snapshot, req: &GraspFeasibilityRequest) -> Result<(), TestCaseError> {
+fn judge(
+    state: &RefCell<FeasibilityState>,
+    before: &Snapshot,
+    req: &GraspFeasibilityRequest,
+) -> Result<(), TestCaseError> {
     let counters = state.borrow().counters.clone();
     let r = state.borrow_mut().query(req);
     let want = expected(req);
@@ -135,23 +139,30 @@ fn judge(state: &RefCell<FeasibilityState>, before: &Snapshot, req: &GraspFeasib
             _ => &["approach"],
         };
         check_reason(&r.message, field)?;
-        check(r.message.len() <= 512, || format!("message of {} bytes", r.message.len()))?;
+        check(r.message.len() <= 512, || {
+            format!("message of {} bytes", r.message.len())
+        })?;
         check(r.candidates.is_empty(), || "an error carries candidates".into())?;
     } else {
         let maps = |known: &[&str], given: &str| if given.is_empty() { known.len() } else { 1 };
         let n = maps(ORIENTATIONS, &req.orientation) * maps(APPROACHES, &req.approach);
-        check(r.candidates.len() == n, || format!("{} candidates, expected {n}", r.candidates.len()))?;
+        check(r.candidates.len() == n, || {
+            format!("{} candidates, expected {n}", r.candidates.len())
+        })?;
         for c in &r.candidates {
             let no_evidence = c.support == 0 && c.p_lower.is_nan() && c.p_upper.is_nan() && !c.feasible;
             let interval = 0.0 <= c.p_lower && c.p_lower <= c.p_upper && c.p_upper <= 1.0;
             check(no_evidence || interval, || format!("unsound candidate {c:?}"))?;
         }
         let first_infeasible = r.candidates.iter().position(|c| !c.feasible).unwrap_or(n);
-        check(r.candidates[first_infeasible..].iter().all(|c| !c.feasible), || {
-            "feasible candidates are not ranked first".into()
-        })?;
+        check(
+            r.candidates[first_infeasible..].iter().all(|c| !c.feasible),
+            || "feasible candidates are not ranked first".into(),
+        )?;
     }
-    check(Snapshot::of(&state.borrow()) == *before, || "a query changed the learned state".into())
+    check(Snapshot::of(&state.borrow()) == *before, || {
+        "a query changed the learned state".into()
+    })
 }
 
 #[test]
@@ -162,7 +173,8 @@ fn query() {
         Input::Request(req) => judge(&state, &before, &req),
         Input::Bytes(bytes) => {
             for rep in [RepresentationIdentifier::CDR_LE, RepresentationIdentifier::CDR_BE] {
-                if let Ok((req, _)) = deserialize_from_cdr_with_rep_id::<GraspFeasibilityRequest>(&bytes, rep) {
+                if let Ok((req, _)) = deserialize_from_cdr_with_rep_id::<GraspFeasibilityRequest>(&bytes, rep)
+                {
                     judge(&state, &before, &req)?;
                 }
             }

@@ -154,11 +154,17 @@ fn culprit(e: &RosArgsError) -> String {
 }
 
 fn check_setup(setup: &NodeSetup, topics: &[String]) -> Result<(), TestCaseError> {
-    check(is_valid_node_name(&setup.node_name), || format!("node name {:?}", cut(&setup.node_name)))?;
-    check(validate_namespace(&setup.namespace).is_ok(), || format!("namespace {:?}", cut(&setup.namespace)))?;
+    check(is_valid_node_name(&setup.node_name), || {
+        format!("node name {:?}", cut(&setup.node_name))
+    })?;
+    check(validate_namespace(&setup.namespace).is_ok(), || {
+        format!("namespace {:?}", cut(&setup.namespace))
+    })?;
     check(setup.domain_id <= 232, || format!("domain {}", setup.domain_id))?;
     let refusals = [
-        feasibility_node::startup_params(setup).err().map(|e| format!("{e:#}")),
+        feasibility_node::startup_params(setup)
+            .err()
+            .map(|e| format!("{e:#}")),
         sim_node::startup_params(setup).err().map(|e| format!("{e:#}")),
     ];
     for reason in refusals.iter().flatten() {
@@ -166,9 +172,10 @@ fn check_setup(setup: &NodeSetup, topics: &[String]) -> Result<(), TestCaseError
     }
     for t in topics {
         match setup.resolve(t) {
-            Ok(full) => check(full.starts_with('/') && !full.ends_with('/') && !full.contains("//"), || {
-                format!("{:?} resolved to {:?}", cut(t), cut(&full))
-            })?,
+            Ok(full) => check(
+                full.starts_with('/') && !full.ends_with('/') && !full.contains("//"),
+                || format!("{:?} resolved to {:?}", cut(t), cut(&full)),
+            )?,
             Err(e) => check_reason(&e.to_string(), &[t.as_str()])?,
         }
     }
@@ -202,48 +209,62 @@ fn ros_args() {
         command_line(),
         env(),
         file_text(),
-        prop::collection::vec(hostile_name(&["/grasp_outcomes", "outcomes", "~/maps", "~", "/a/b"]), 0..3),
+        prop::collection::vec(
+            hostile_name(&["/grasp_outcomes", "outcomes", "~/maps", "~", "/a/b"]),
+            0..3,
+        ),
         (tokens(8), tokens(8)),
         (1usize..200, 1usize..200),
     );
-    fuzz("ros_args", strategy, |(argv, env, text, topics, (pattern, name), (stars, depth))| {
-        // Node keys: the table matcher agrees with the definition on short
-        // keys and stays fast on long ones (the watchdog bounds it).
-        let fqn = format!("/{name}");
-        check(node_pattern_matches(&pattern, &fqn) == matches_by_backtracking(&pattern, &fqn), || {
-            format!("{pattern:?} against {fqn:?}")
-        })?;
-        let long_name = format!("/{}", vec!["a"; depth].join("/"));
-        let _ = node_pattern_matches(&vec!["**"; stars].join("/"), &long_name);
+    fuzz(
+        "ros_args",
+        strategy,
+        |(argv, env, text, topics, (pattern, name), (stars, depth))| {
+            // Node keys: the table matcher agrees with the definition on short
+            // keys and stays fast on long ones (the watchdog bounds it).
+            let fqn = format!("/{name}");
+            check(
+                node_pattern_matches(&pattern, &fqn) == matches_by_backtracking(&pattern, &fqn),
+                || format!("{pattern:?} against {fqn:?}"),
+            )?;
+            let long_name = format!("/{}", vec!["a"; depth].join("/"));
+            let _ = node_pattern_matches(&vec!["**"; stars].join("/"), &long_name);
 
-        let parsed = match args::parse(&argv) {
-            Ok(p) => p,
-            Err(e) => {
-                let c = culprit(&e);
-                // (An empty argument is named as '', so `c` may be empty.)
-                check(argv.iter().any(|a| a.contains(c.as_str())), || {
-                    format!("error {:?} blames {:?}, not an argument", cut(&e.to_string()), cut(&c))
-                })?;
-                return check_reason(&e.to_string(), &[c.as_str()]);
-            }
-        };
-        let read = |path: &Path| -> std::io::Result<String> {
-            if path == Path::new("p.yaml") {
-                Ok(text.clone())
-            } else {
-                Err(std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"))
-            }
-        };
-        for default_name in [feasibility_node::NODE_NAME, sim_node::NODE_NAME] {
-            match parsed.resolve(default_name, &env, read) {
-                Ok(setup) => check_setup(&setup, &topics)?,
+            let parsed = match args::parse(&argv) {
+                Ok(p) => p,
                 Err(e) => {
                     let c = culprit(&e);
-                    check(!c.is_empty(), || format!("error {:?} blames nothing", cut(&e.to_string())))?;
-                    check_reason(&e.to_string(), &[c.as_str()])?;
+                    // (An empty argument is named as '', so `c` may be empty.)
+                    check(argv.iter().any(|a| a.contains(c.as_str())), || {
+                        format!(
+                            "error {:?} blames {:?}, not an argument",
+                            cut(&e.to_string()),
+                            cut(&c)
+                        )
+                    })?;
+                    return check_reason(&e.to_string(), &[c.as_str()]);
+                }
+            };
+            let read = |path: &Path| -> std::io::Result<String> {
+                if path == Path::new("p.yaml") {
+                    Ok(text.clone())
+                } else {
+                    Err(std::io::Error::new(std::io::ErrorKind::NotFound, "no such file"))
+                }
+            };
+            for default_name in [feasibility_node::NODE_NAME, sim_node::NODE_NAME] {
+                match parsed.resolve(default_name, &env, read) {
+                    Ok(setup) => check_setup(&setup, &topics)?,
+                    Err(e) => {
+                        let c = culprit(&e);
+                        check(!c.is_empty(), || {
+                            format!("error {:?} blames nothing", cut(&e.to_string()))
+                        })?;
+                        check_reason(&e.to_string(), &[c.as_str()])?;
+                    }
                 }
             }
-        }
-        Ok(())
-    });
+            Ok(())
+        },
+    );
 }

@@ -56,9 +56,9 @@ impl Snapshot {
         }
     }
 
-    /// Observations learned by map `i`.
-    pub fn observations(&self, i: usize) -> u64 {
-        self.maps[i].observations
+    /// Observations learned by all maps together.
+    pub fn total_observations(&self) -> u64 {
+        self.maps.iter().map(|m| m.observations).sum()
     }
 }
 
@@ -77,7 +77,11 @@ pub fn sound(state: &FeasibilityState, max_coordinate: f64) -> Result<(), String
                     e.weight
                 ));
             }
-            if !e.location.iter().all(|v| v.is_finite() && v.abs() <= max_coordinate) {
+            if !e
+                .location
+                .iter()
+                .all(|v| v.is_finite() && v.abs() <= max_coordinate)
+            {
                 return Err(format!(
                     "map {}/{}: exemplar {} at {:?}",
                     m.orientation(),

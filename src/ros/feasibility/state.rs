@@ -537,10 +537,15 @@ mod tests {
         // and forgetting stored a NaN weight that was never deleted.
         let mut s = state(100);
         s.ingest(&outcome(1, vec![0.01, 0.02, 0.03], true)).unwrap();
-        let err = s.ingest(&outcome(2, vec![1e200, 1e200, 1e200], true)).unwrap_err();
+        let err = s
+            .ingest(&outcome(2, vec![1e200, 1e200, 1e200], true))
+            .unwrap_err();
         assert_eq!(err.kind(), "too_large", "{err}");
         assert!(err.to_string().contains("object_extents[0]"), "{err}");
-        assert!(s.ingest(&outcome(3, vec![0.01, 0.02, MAX_EXTENT_M], true)).is_ok());
+        assert!(
+            s.ingest(&outcome(3, vec![0.01, 0.02, MAX_EXTENT_M], true))
+                .is_ok()
+        );
         assert_eq!(s.counters.accepted, 2);
         let weights_ok = s
             .maps()
