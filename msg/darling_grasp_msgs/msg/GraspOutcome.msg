@@ -19,7 +19,7 @@ string orientation
 string approach
 
 # Object bounding-box extents in meters, in canonical superquadric order
-# a_x <= a_y <= a_z. Exactly 3 finite values, each > 0.
+# a_x <= a_y <= a_z. Exactly 3 finite values, each > 0 and at most 100 m.
 float64[] object_extents
 
 # true when the object was grasped and held, false when it slipped or was dropped.
