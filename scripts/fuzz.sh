@@ -7,7 +7,7 @@
 #   CASES   cases per target (default 100000)
 #   TARGET  any of: outcome query params ros_args params_file csv urdf (default all)
 # Environment: DARLING_FUZZ_SEED=N runs every target from seed N instead;
-# DARLING_FUZZ_CASE_LIMIT_S bounds one case (default 10 s; longer is a hang).
+# DARLING_FUZZ_CASE_LIMIT_S bounds one case (default 10 s in release; longer is a hang).
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"

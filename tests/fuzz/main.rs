@@ -4,8 +4,9 @@
 //! (default 2,000; `scripts/fuzz.sh` runs 100,000) from a fixed seed
 //! (`DARLING_FUZZ_SEED` overrides it), so a run can be repeated exactly.
 //! A watchdog aborts the process, printing the input, if any one case runs
-//! longer than `DARLING_FUZZ_CASE_LIMIT_S` seconds (default 10): a hang is a
-//! failure, never a stuck CI job. Each test prints its case count and time.
+//! longer than `DARLING_FUZZ_CASE_LIMIT_S` seconds (default 10, 60 in debug
+//! builds): a hang is a failure, never a stuck CI job. Each test prints its
+//! case count and time.
 //!
 //! The properties, per target: no panic, no hang, every rejection carries a
 //! non-empty reason that names the offending field or argument, and nothing
@@ -53,6 +54,11 @@ fn seed(target: &str) -> u64 {
     )
 }
 
+/// Longest a case may run before it counts as a hang: an alias bomb takes
+/// the YAML parser up to 0.6 s to refuse in release builds and about ten
+/// times that unoptimised, on a busy machine.
+const DEFAULT_CASE_LIMIT_S: f64 = if cfg!(debug_assertions) { 60.0 } else { 10.0 };
+
 /// The case being run, for the watchdog.
 struct Running {
     started: Instant,
@@ -67,7 +73,7 @@ where
 {
     let cases = cases();
     let seed = seed(target);
-    let limit = Duration::from_secs_f64(env_or("DARLING_FUZZ_CASE_LIMIT_S", 10.0));
+    let limit = Duration::from_secs_f64(env_or("DARLING_FUZZ_CASE_LIMIT_S", DEFAULT_CASE_LIMIT_S));
     let mut config = Config::with_cases(cases);
     config.failure_persistence = None;
     config.rng_seed = RngSeed::Fixed(seed);
