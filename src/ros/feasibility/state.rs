@@ -49,7 +49,7 @@ pub enum Rejection {
     /// No selection map has this orientation.
     #[error("unknown orientation '{given}', expected one of {known}")]
     UnknownOrientation {
-        /// The orientation given.
+        /// The orientation given (cut to 64 characters).
         given: String,
         /// The known ones.
         known: String,
@@ -57,7 +57,7 @@ pub enum Rejection {
     /// No selection map has this approach (for this orientation).
     #[error("unknown approach '{given}', expected one of {known}")]
     UnknownApproach {
-        /// The approach given.
+        /// The approach given (cut to 64 characters).
         given: String,
         /// The known ones.
         known: String,
@@ -65,7 +65,7 @@ pub enum Rejection {
     /// The (source, trial_id) pair was seen before.
     #[error("duplicate trial id {trial_id} from source '{source_name}'")]
     Duplicate {
-        /// The source.
+        /// The source (cut to 64 characters).
         source_name: String,
         /// The repeated trial id.
         trial_id: u64,
