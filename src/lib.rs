@@ -4,6 +4,7 @@
 pub mod core;
 pub mod gripper;
 pub mod io;
+pub mod persist;
 pub mod plot;
 pub mod ros;
 #[cfg(feature = "test-utils")]

@@ -15,6 +15,10 @@ pub mod recently_reached;
 
 use recently_reached::RecentlyReached;
 
+mod parts;
+
+pub use parts::StoreParts;
+
 use super::error::CoreError;
 use super::exemplar::{Exemplar, TrainingSet, check_point};
 use super::neighbours::{Neighbour, NeighbourIndex, Points};

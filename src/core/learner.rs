@@ -7,6 +7,8 @@
 //! builds the tree elsewhere, and hands it back with [`Learner::install_tree`]
 //! while the old tree keeps answering.
 
+mod parts;
+
 use super::darling::{DarlingTree, Prediction};
 use super::error::CoreError;
 use super::exemplar::{Exemplar, TrainingSet, check_point};

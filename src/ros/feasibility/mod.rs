@@ -5,3 +5,6 @@ pub mod image;
 pub mod node;
 pub mod params;
 pub mod state;
+pub mod restore;
+pub mod writer;
+pub mod persistence;

@@ -19,8 +19,11 @@ use tokio::sync::{Semaphore, mpsc};
 use super::{
     image,
     params::{self, LEARNING},
+    persistence::{self, Durability},
     state::{FeasibilityState, RebuildJob},
+    writer::Done,
 };
+use crate::persist::Entry;
 use crate::ros::{
     args::NodeSetup,
     msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome},
@@ -51,6 +54,7 @@ struct Shared {
     image_size_m: f64,
     image_pixels: u32,
     jobs: mpsc::UnboundedSender<RebuildJob>,
+    durable: RefCell<Durability>,
 }
 
 impl Shared {
@@ -90,17 +94,93 @@ impl Shared {
             }
         }
         if learning_changed {
-            let jobs = self.state.borrow_mut().set_params(new_params);
             log::info!(
-                "parameters changed ({}); relabelling {} maps in the background",
+                "parameters changed ({}); relabelling every map in the background once journaled",
                 checked
                     .iter()
                     .map(|(n, v)| format!("{n}={v:?}"))
                     .collect::<Vec<_>>()
                     .join(", "),
-                jobs.len()
             );
+            self.submit(Entry::Params(new_params));
+        }
+        Ok(())
+    }
+
+    /// Queues an entry for commit; it is learned once durable.
+    fn submit(&self, entry: Entry) {
+        self.durable.borrow_mut().pending.push(entry);
+        self.flush();
+    }
+
+    /// Sends the waiting entries to the writer when it is idle, or, without
+    /// persistence, learns them at once.
+    fn flush(&self) {
+        let in_memory = {
+            let mut d = self.durable.borrow_mut();
+            match &d.writer {
+                Some(_) => {
+                    if let Some(batch) = d.pending.take_batch()
+                        && let Some(w) = &d.writer
+                    {
+                        w.commit(batch);
+                    }
+                    None
+                }
+                None => Some(d.pending.take_all()),
+            }
+        };
+        if let Some(batch) = in_memory {
+            self.apply(batch);
+        }
+    }
+
+    /// Learns committed entries in commit order, then snapshots when due.
+    fn apply(&self, batch: Vec<(u64, Entry)>) {
+        for (seq, entry) in &batch {
+            let jobs = self.state.borrow_mut().apply_committed(entry);
             self.dispatch(jobs);
+            self.durable.borrow_mut().applied = *seq;
+        }
+        self.durable
+            .borrow_mut()
+            .snapshot_due(&self.state.borrow(), false);
+    }
+
+    /// Handles a report of the writer thread; a failed commit stops the node.
+    fn on_done(&self, done: Done) -> anyhow::Result<()> {
+        match done {
+            Done::Committed(batch) => {
+                self.durable.borrow_mut().pending.landed();
+                self.apply(batch);
+                self.flush();
+                Ok(())
+            }
+            Done::Failed(e) => Err(anyhow!(
+                "cannot commit outcomes, stopping: {e}. Entries 1..={} are durable and intact; the \
+                 outcomes of the failed commit were never counted and are learned when re-sent",
+                self.durable.borrow().applied
+            )),
+            Done::SnapshotFailed(e) => {
+                log::error!("cannot write a snapshot (the journal still holds everything): {e}");
+                Ok(())
+            }
+        }
+    }
+
+    /// Commits what is waiting and writes a last snapshot (clean shutdown).
+    async fn drain(&self, done: &mut mpsc::UnboundedReceiver<Done>) -> anyhow::Result<()> {
+        self.flush();
+        while !self.durable.borrow().pending.is_idle() {
+            match tokio::time::timeout(std::time::Duration::from_secs(10), done.recv()).await {
+                Ok(Some(d)) => self.on_done(d)?,
+                _ => return Err(anyhow!("the state writer stopped before the last commit")),
+            }
+        }
+        let mut d = self.durable.borrow_mut();
+        d.snapshot_due(&self.state.borrow(), true);
+        if let Some(w) = &mut d.writer {
+            w.close();
         }
         Ok(())
     }
@@ -109,6 +189,8 @@ impl Shared {
 /// Runs the node until SIGINT/SIGTERM. Call inside a `LocalSet`.
 pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     let learner_params = params::learner_params(&store, &[]).map_err(|e| anyhow!(e))?;
+    let opened = persistence::open(&store, &setup.fully_qualified_name(), learner_params)?;
+    let mut done = opened.done;
     let context = runtime::create_context(&setup)?;
     let mut node = runtime::create_node(&context, &setup)?;
     runtime::attach_rosout(&node);
@@ -150,8 +232,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         .create_publisher(&diag_topic, Some(qos::status()))
         .map_err(|e| anyhow!("cannot publish /diagnostics: {e:?}"))?;
 
-    let state =
-        FeasibilityState::new(learner_params).map_err(|e| anyhow!("cannot build the selection maps: {e}"))?;
+    let state = opened.state;
     let prefix = store
         .string("map_topic_prefix")
         .unwrap_or("/selection_maps")
@@ -179,7 +260,9 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         store: Rc::new(RefCell::new(store)),
         images,
         jobs: jobs_tx,
+        durable: RefCell::new(opened.durability),
     });
+    shared.flush();
     for i in 0..shared.images.len() {
         shared.publish_image(i);
     }
@@ -214,6 +297,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     loop {
         tokio::select! {
             () = &mut shutdown => break,
+            Some(d) = done.recv() => shared.on_done(d)?,
             Some(r) = outcomes.next() => match r {
                 Ok((outcome, _info)) => on_outcome(&shared, &outcome),
                 Err(e) => {
@@ -262,7 +346,8 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
                 }
             },
             _ = tick.tick() => {
-                let report = diagnostics_report(&shared.state.borrow(), &fqn);
+                let mut report = diagnostics_report(&shared.state.borrow(), &fqn);
+                durability_report(&shared.durable.borrow(), opened.dir.as_deref(), &mut report);
                 if let Err(e) = diagnostics.publish(report) {
                     log::warn!("cannot publish /diagnostics: {e:?}");
                 }
@@ -270,6 +355,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         }
     }
     log::info!("shutting down");
+    shared.drain(&mut done).await?;
     // Endpoints first, then the node, then the participant, so that DDS can
     // announce each removal while its event loop still runs.
     for t in tasks {
@@ -294,9 +380,9 @@ fn should_log(count: u64) -> bool {
 }
 
 fn on_outcome(shared: &Rc<Shared>, outcome: &GraspOutcome) {
-    let result = shared.state.borrow_mut().ingest(outcome);
+    let result = shared.state.borrow_mut().admit(outcome);
     match result {
-        Ok(job) => shared.dispatch(job),
+        Ok(record) => shared.submit(Entry::Outcome(record)),
         Err(reason) => {
             let n = shared
                 .state
@@ -343,6 +429,19 @@ async fn rebuilder(shared: Rc<Shared>, mut jobs: mpsc::UnboundedReceiver<Rebuild
                 Err(e) => log::error!("a tree build failed: {e}"),
             }
         });
+    }
+}
+
+/// Adds the commit figures to the node's status: the last journaled entry
+/// learned, the entries still waiting for their commit, and the state file.
+fn durability_report(d: &Durability, dir: Option<&std::path::Path>, report: &mut DiagnosticArray) {
+    if let Some(status) = report.status.first_mut() {
+        status.values.push(kv("journal_seq", d.applied));
+        status.values.push(kv("commit_backlog", d.pending.len()));
+        status.values.push(kv(
+            "state_dir",
+            dir.map_or("(persist is false)".to_owned(), |p| p.display().to_string()),
+        ));
     }
 }
 

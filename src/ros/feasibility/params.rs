@@ -176,6 +176,29 @@ pub fn specs() -> Vec<ParamSpec> {
             ParameterValue::String("/selection_maps".into()),
             "Selection-map images are published on <prefix>/<orientation>/<approach> (sensor_msgs/msg/Image)",
         ),
+        read_only(
+            "state_dir",
+            ParameterValue::String(String::new()),
+            "Directory of the durable state (journal and snapshots); empty: \
+             $XDG_DATA_HOME/darling_grasp/<node> (~/.local/share/darling_grasp/<node> without XDG_DATA_HOME)",
+        ),
+        read_only(
+            "persist",
+            ParameterValue::Boolean(true),
+            "Commit every accepted outcome to state_dir before learning it and restore on start; \
+             false: learn in memory only",
+        ),
+        ParamSpec {
+            name: "snapshot_every",
+            description: "Journal entries between snapshots of the learned state (restarts replay at most this many)",
+            constraints: "set at start-up only",
+            read_only: true,
+            range: Range::Integer {
+                from: 1,
+                to: COUNT_LIMIT as i64,
+            },
+            default: ParameterValue::Integer(50_000),
+        },
         ParamSpec {
             name: "map_image_size_m",
             description: "Extent of the selection-map images along each attribute axis, in meters",

@@ -6,7 +6,12 @@ use std::collections::{BTreeMap, BTreeSet, HashMap};
 use std::time::Instant;
 
 use crate::core::{DarlingTree, LearnerValidParams, Prediction, SelectionMaps, TrainingSet};
+mod durable;
+
+pub use durable::Admitted;
+
 use crate::gripper::{OBJECT_DESCRIPTION, selection_map_specs};
+use crate::persist::OutcomeRecord;
 use crate::ros::msgs::{GraspCandidate, GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
 
 /// Why an outcome was rejected. Each reason has its own counter.
@@ -249,11 +254,18 @@ impl FeasibilityState {
     }
 
     fn try_ingest(&mut self, outcome: &GraspOutcome) -> Result<Option<RebuildJob>, Rejection> {
+        let record = self.check_and_reserve(outcome)?;
+        Ok(self.learn(&record))
+    }
+
+    /// Validates an outcome and reserves its (source, trial_id), so a second
+    /// delivery is a duplicate even before the first is learned.
+    fn check_and_reserve(&mut self, outcome: &GraspOutcome) -> Result<OutcomeRecord, Rejection> {
         if outcome.source.is_empty() {
             return Err(Rejection::EmptySource);
         }
         let extents = check_extents(&outcome.object_extents)?;
-        let map = self.map_index(&outcome.orientation, &outcome.approach)?;
+        self.map_index(&outcome.orientation, &outcome.approach)?;
         let ids = self.trial_ids.entry(outcome.source.clone()).or_default();
         if !ids.insert(outcome.trial_id) {
             return Err(Rejection::Duplicate {
@@ -261,15 +273,31 @@ impl FeasibilityState {
                 trial_id: outcome.trial_id,
             });
         }
+        Ok(OutcomeRecord {
+            source: outcome.source.clone(),
+            trial_id: outcome.trial_id,
+            orientation: outcome.orientation.clone(),
+            approach: outcome.approach.clone(),
+            extents,
+            success: outcome.success,
+        })
+    }
+
+    /// Learns a checked outcome; returns a rebuild job when its map is due.
+    fn learn(&mut self, record: &OutcomeRecord) -> Option<RebuildJob> {
+        let map = self.observe(record)?;
+        self.request_rebuild(map)
+    }
+
+    /// Forgets and stores; the map's index when a rebuild is due.
+    fn observe(&mut self, record: &OutcomeRecord) -> Option<usize> {
+        let map = self.map_index(&record.orientation, &record.approach).ok()?;
+        // Checked when admitted; the core's own checks would only repeat ours.
         let observed = self
             .maps
-            .observe(&outcome.orientation, &outcome.approach, &extents, outcome.success)
-            // Validated above; the core's own checks would only repeat ours.
-            .map_err(|_| Rejection::WrongLength(outcome.object_extents.len()))?;
-        if observed.rebuild_due {
-            return Ok(self.request_rebuild(map));
-        }
-        Ok(None)
+            .observe(&record.orientation, &record.approach, &record.extents, record.success)
+            .ok()?;
+        observed.rebuild_due.then_some(map)
     }
 
     /// Starts a rebuild of `map`, or marks it to run again when one is in flight.

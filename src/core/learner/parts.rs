@@ -1,0 +1,23 @@
+//! A learner put back together from a saved store (restarts of the ROS node).
+
+use super::Learner;
+use crate::core::forgetting::{ExemplarStore, StoreParts};
+use crate::core::params::LearnerValidParams;
+
+impl Learner {
+    /// A learner over a store rebuilt from `parts`, with `observations`
+    /// learned so far and no tree yet (build one with [`Learner::rebuild`]).
+    pub fn from_parts(
+        parts: StoreParts,
+        observations: u64,
+        params: LearnerValidParams,
+    ) -> Result<Self, String> {
+        Ok(Self {
+            params,
+            store: ExemplarStore::from_parts(parts)?,
+            tree: None,
+            since_snapshot: 0,
+            observations,
+        })
+    }
+}

@@ -1,0 +1,145 @@
+//! Journal entries: what changed the learned state, in commit order.
+
+use super::codec::Encoder;
+use crate::core::{LearnerParams, LearnerValidParams};
+
+/// One accepted grasp outcome, as it was learned.
+#[derive(Debug, Clone, PartialEq)]
+pub struct OutcomeRecord {
+    /// Who ran the trial (robot or simulator name).
+    pub source: String,
+    /// The source's trial number; (source, trial_id) is learned at most once.
+    pub trial_id: u64,
+    /// Orientation name of the selection map.
+    pub orientation: String,
+    /// Approach name of the selection map.
+    pub approach: String,
+    /// Object extents a_x <= a_y <= a_z in meters.
+    pub extents: [f64; 3],
+    /// Whether the grasp held.
+    pub success: bool,
+}
+
+/// A change to the learned state.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Entry {
+    /// An outcome was learned.
+    Outcome(OutcomeRecord),
+    /// Learning parameters changed; forgetting uses them from the next outcome.
+    Params(LearnerValidParams),
+}
+
+impl Entry {
+    /// Journal `kind` column: 0 outcome, 1 parameters.
+    pub fn kind(&self) -> i64 {
+        match self {
+            Entry::Outcome(_) => 0,
+            Entry::Params(_) => 1,
+        }
+    }
+
+    /// CRC-32 of the entry with its sequence number, over a canonical
+    /// encoding, so a changed field or a moved row is detected.
+    pub fn checksum(&self, seq: u64) -> u32 {
+        let mut e = Encoder::default();
+        e.u64(seq);
+        match self {
+            Entry::Outcome(o) => {
+                e.u8(0);
+                e.str(&o.source);
+                e.u64(o.trial_id);
+                e.str(&o.orientation);
+                e.str(&o.approach);
+                for v in o.extents {
+                    e.f64(v);
+                }
+                e.u8(u8::from(o.success));
+            }
+            Entry::Params(p) => {
+                e.u8(1);
+                e.str(&params_text(p));
+            }
+        }
+        crc32fast::hash(&e.buf)
+    }
+}
+
+/// Parameters as `name=value` pairs; Rust prints f64 so that it parses back
+/// to the same bits.
+pub fn params_text(p: &LearnerValidParams) -> String {
+    format!(
+        "alpha={};p_min={};p_max={};tau={};beta={};theta={};rebuild_every={};bin_size={};max_depth={};max_split_dims={}",
+        p.alpha(),
+        p.p_min(),
+        p.p_max(),
+        p.tau(),
+        p.beta(),
+        p.theta(),
+        p.rebuild_every(),
+        p.bin_size(),
+        p.max_depth(),
+        p.max_split_dims()
+    )
+}
+
+/// Parses [`params_text`] back and checks the parameters again.
+pub fn parse_params(text: &str) -> Result<LearnerValidParams, String> {
+    let mut p = LearnerParams::default();
+    for pair in text.split(';') {
+        let (name, value) = pair
+            .split_once('=')
+            .ok_or_else(|| format!("parameter entry '{pair}' is not name=value"))?;
+        let f = || value.parse::<f64>().map_err(|_| format!("{name}: '{value}' is not a number"));
+        let n = || value.parse::<usize>().map_err(|_| format!("{name}: '{value}' is not a count"));
+        p = match name {
+            "alpha" => p.alpha(f()?),
+            "p_min" => p.p_min(f()?),
+            "p_max" => p.p_max(f()?),
+            "tau" => p.tau(f()?),
+            "beta" => p.beta(f()?),
+            "theta" => p.theta(f()?),
+            "rebuild_every" => p.rebuild_every(n()?),
+            "bin_size" => p.bin_size(n()?),
+            "max_depth" => p.max_depth(u32::try_from(n()?).map_err(|_| format!("max_depth: '{value}'"))?),
+            "max_split_dims" => p.max_split_dims(n()?),
+            other => return Err(format!("unknown parameter '{other}'")),
+        };
+    }
+    p.check().map_err(|e| e.to_string())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn params_round_trip_bit_for_bit() {
+        let p = LearnerParams::default()
+            .tau(0.1 + 0.2)
+            .beta(1.0 / 3.0)
+            .rebuild_every(7)
+            .check()
+            .unwrap();
+        assert_eq!(parse_params(&params_text(&p)).unwrap(), p);
+        assert!(parse_params("alpha=2").is_err());
+        assert!(parse_params("bogus=1").is_err());
+    }
+
+    #[test]
+    fn checksum_covers_fields_and_position() {
+        let o = Entry::Outcome(OutcomeRecord {
+            source: "a".into(),
+            trial_id: 1,
+            orientation: "z_up".into(),
+            approach: "z".into(),
+            extents: [0.01, 0.02, 0.03],
+            success: true,
+        });
+        let mut changed = o.clone();
+        if let Entry::Outcome(r) = &mut changed {
+            r.success = false;
+        }
+        assert_ne!(o.checksum(1), changed.checksum(1));
+        assert_ne!(o.checksum(1), o.checksum(2));
+    }
+}

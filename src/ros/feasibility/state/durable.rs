@@ -1,0 +1,169 @@
+//! The state's side of durability: admit an outcome (check it and reserve
+//! its trial id) before its commit, learn it after; replay journal entries;
+//! take and restore snapshots. No I/O here: the node and the restore code
+//! move the bytes.
+
+use super::{FeasibilityState, MapStatus, Rejection, RebuildJob, TrialIds};
+use crate::core::forgetting::StoreParts;
+use crate::core::{Learner, LearnerValidParams};
+use crate::persist::{Entry, MapSnapshot, OutcomeRecord, Snapshot, SourceIds};
+use crate::ros::msgs::GraspOutcome;
+
+/// An outcome that passed every check and awaits its commit.
+pub type Admitted = OutcomeRecord;
+
+impl FeasibilityState {
+    /// Checks an outcome and reserves its (source, trial_id) without learning
+    /// it; a rejection is counted. Learn it with [`Self::apply_committed`]
+    /// once it is durable.
+    pub fn admit(&mut self, outcome: &GraspOutcome) -> Result<Admitted, Rejection> {
+        let result = self.check_and_reserve(outcome);
+        if let Err(r) = &result {
+            *self.counters.rejected.entry(r.kind()).or_default() += 1;
+        }
+        result
+    }
+
+    /// Learns a committed entry and counts it; returns the rebuild jobs it starts.
+    pub fn apply_committed(&mut self, entry: &Entry) -> Vec<RebuildJob> {
+        match entry {
+            Entry::Outcome(record) => {
+                self.counters.accepted += 1;
+                self.learn(record).into_iter().collect()
+            }
+            Entry::Params(p) => self.set_params(p.clone()),
+        }
+    }
+
+    /// Applies one journal entry during a restore: like
+    /// [`Self::apply_committed`], but starts no rebuild (trees are built
+    /// once at the end, [`Self::rebuild_all_now`]), and an entry the node
+    /// could never have committed is an error.
+    pub fn replay(&mut self, entry: &Entry) -> Result<(), String> {
+        match entry {
+            Entry::Outcome(o) => {
+                super::check_extents(&o.extents).map_err(|e| e.to_string())?;
+                self.map_index(&o.orientation, &o.approach)
+                    .map_err(|e| e.to_string())?;
+                if !self.trial_ids.entry(o.source.clone()).or_default().insert(o.trial_id) {
+                    return Err(format!(
+                        "trial {} of source '{}' is journaled twice",
+                        o.trial_id, o.source
+                    ));
+                }
+                self.observe(o);
+                self.counters.accepted += 1;
+            }
+            Entry::Params(p) => self.set_params_quietly(p.clone()),
+        }
+        Ok(())
+    }
+
+    fn set_params_quietly(&mut self, params: LearnerValidParams) {
+        self.params = params.clone();
+        for m in self.maps.maps_mut() {
+            m.learner_mut().set_params(params.clone());
+        }
+    }
+
+    /// Builds every map's tree from its store, here and now (at start-up,
+    /// before any query): the restored trees are those built over the
+    /// restored stores.
+    pub fn rebuild_all_now(&mut self) {
+        for m in self.maps.maps_mut() {
+            m.learner_mut().rebuild();
+        }
+        for s in &mut self.status {
+            *s = MapStatus {
+                rebuilds: 1,
+                last_rebuild: Some(std::time::Instant::now()),
+                ..MapStatus::default()
+            };
+        }
+    }
+
+    /// Names of the maps and their attributes, stored with the state so a
+    /// state made for other maps is refused.
+    pub fn maps_fingerprint(&self) -> String {
+        let names = self.maps.description();
+        self.maps
+            .maps()
+            .iter()
+            .map(|m| {
+                let attrs: Vec<&str> = m.attributes().iter().map(|&i| names[i].as_str()).collect();
+                format!("{}/{}({})", m.orientation(), m.approach(), attrs.join(","))
+            })
+            .collect::<Vec<_>>()
+            .join(" ")
+    }
+
+    /// The learned state after journal entry `seq`.
+    pub fn snapshot(&self, seq: u64) -> Snapshot {
+        let mut sources: Vec<SourceIds> = self
+            .trial_ids
+            .iter()
+            .map(|(source, ids)| SourceIds {
+                source: source.clone(),
+                floor: ids.floor,
+                seen: ids.seen.iter().copied().collect(),
+            })
+            .collect();
+        sources.sort_by(|a, b| a.source.cmp(&b.source));
+        Snapshot {
+            seq,
+            params: self.params.clone(),
+            accepted: self.counters.accepted,
+            maps: self
+                .maps
+                .maps()
+                .iter()
+                .map(|m| MapSnapshot {
+                    orientation: m.orientation().to_owned(),
+                    approach: m.approach().to_owned(),
+                    observations: m.learner().observations(),
+                    store: m.learner().store().to_parts(),
+                })
+                .collect(),
+            sources,
+        }
+    }
+
+    /// The state a snapshot describes (no trees yet: see [`Self::rebuild_all_now`]).
+    pub fn from_snapshot(snapshot: &Snapshot) -> Result<Self, String> {
+        let mut state = Self::new(snapshot.params.clone()).map_err(|e| e.to_string())?;
+        if snapshot.maps.len() != state.maps.maps().len() {
+            return Err(format!(
+                "holds {} maps, this node has {}",
+                snapshot.maps.len(),
+                state.maps.maps().len()
+            ));
+        }
+        for (m, saved) in state.maps.maps_mut().iter_mut().zip(&snapshot.maps) {
+            if m.orientation() != saved.orientation || m.approach() != saved.approach {
+                return Err(format!(
+                    "map {}/{} where {}/{} was expected",
+                    saved.orientation,
+                    saved.approach,
+                    m.orientation(),
+                    m.approach()
+                ));
+            }
+            if saved.store.dims != m.attributes().len() {
+                return Err(format!("map {}/{}: wrong number of attributes", saved.orientation, saved.approach));
+            }
+            let parts: StoreParts = saved.store.clone();
+            *m.learner_mut() = Learner::from_parts(parts, saved.observations, snapshot.params.clone())
+                .map_err(|e| format!("map {}/{}: {e}", saved.orientation, saved.approach))?;
+        }
+        for s in &snapshot.sources {
+            let mut ids = TrialIds {
+                floor: s.floor,
+                ..TrialIds::default()
+            };
+            ids.seen.extend(s.seen.iter().copied());
+            state.trial_ids.insert(s.source.clone(), ids);
+        }
+        state.counters.accepted = snapshot.accepted;
+        Ok(state)
+    }
+}
