@@ -32,7 +32,9 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
 bin="$repo/target/release"
 mkdir -p "$out"
 
-"$bin/feasibility_node" --ros-args --params-file "$params" >"$out/feasibility_node.log" 2>&1 &
+# A fresh state directory per demo run: the demo starts from an empty map.
+rm -rf "$out/state"
+"$bin/feasibility_node" --ros-args --params-file "$params" -p "state_dir:=$out/state" >"$out/feasibility_node.log" 2>&1 &
 learner=$!
 stop() {
   kill -INT "$learner" 2>/dev/null || true

@@ -26,6 +26,9 @@ if [[ -z "${DARLING_ROS_TEST_IN_NETNS:-}" ]]; then
 fi
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+XDG_DATA_HOME="$(mktemp -d)"
+export XDG_DATA_HOME
+trap 'rm -rf "$XDG_DATA_HOME"' EXIT
 echo "ros_test: Rust integration tests" >&2
 cargo test --test ros_nodes -- --test-threads 2
 echo "ros_test: rclpy suite" >&2

@@ -28,6 +28,10 @@ if [[ -z "${DARLING_TEST_IN_NETNS:-}" ]]; then
 fi
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# The learner keeps durable state under XDG_DATA_HOME: a fresh one per run.
+XDG_DATA_HOME="$(mktemp -d)"
+export XDG_DATA_HOME
+trap 'rm -rf "$XDG_DATA_HOME"' EXIT
 echo "test: Rust tests" >&2
 cargo test --offline --all-features -- --test-threads 2
 echo "test: rclpy suite" >&2

@@ -66,19 +66,28 @@ fn run_in_private_netns(test: &str) -> bool {
 struct Proc {
     child: Child,
     name: &'static str,
+    /// A private data directory (`XDG_DATA_HOME`), so the learner's durable
+    /// state starts empty and no two tests share one.
+    _data: tempfile::TempDir,
 }
 
 impl Proc {
     fn spawn(bin: &str, name: &'static str, domain: u16, args: &[&str]) -> Proc {
+        let data = tempfile::tempdir().expect("data dir");
         let child = Command::new(bin)
             .args(args)
+            .env("XDG_DATA_HOME", data.path())
             .env("ROS_DOMAIN_ID", domain.to_string())
             .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
             .stdout(Stdio::piped())
             .stderr(Stdio::piped())
             .spawn()
             .unwrap_or_else(|e| panic!("cannot start {bin}: {e}"));
-        Proc { child, name }
+        Proc {
+            child,
+            name,
+            _data: data,
+        }
     }
 
     fn alive(&mut self) -> bool {

@@ -101,17 +101,19 @@ impl StateDb {
         let path = dir.join(DB_FILE);
         let conn = Connection::open(&path).map_err(sql(&path, "cannot open"))?;
         let db = Self { conn, path };
-        db.conn
-            .execute_batch(
-                "PRAGMA locking_mode = EXCLUSIVE; PRAGMA journal_mode = WAL; PRAGMA synchronous = FULL;",
-            )
-            .map_err(db.err("cannot set WAL mode"))?;
         // BEGIN IMMEDIATE takes the write lock now and, in exclusive mode, keeps it.
         db.conn
-            .execute_batch(&format!("BEGIN IMMEDIATE; {SCHEMA}"))
-            .map_err(db.err("cannot lock and set up the database (is another node using this state_dir?)"))?;
+            .execute_batch(&format!(
+                "PRAGMA locking_mode = EXCLUSIVE; PRAGMA journal_mode = WAL; PRAGMA synchronous = FULL; \
+                 BEGIN IMMEDIATE; {SCHEMA}"
+            ))
+            .map_err(db.err(
+                "cannot take and set up the database (when locked: another node uses this state_dir)",
+            ))?;
         db.check_meta(maps, true)?;
-        db.conn.execute_batch("COMMIT").map_err(db.err("cannot write the schema"))?;
+        db.conn
+            .execute_batch("COMMIT")
+            .map_err(db.err("cannot write the schema"))?;
         Ok(db)
     }
 
@@ -163,7 +165,11 @@ impl StateDb {
                     .map_err(self.err("cannot write the schema version"))?;
                 return Ok(());
             }
-            None => return Err(incompatible("no schema version: not a darling_grasp state database".into())),
+            None => {
+                return Err(incompatible(
+                    "no schema version: not a darling_grasp state database".into(),
+                ));
+            }
             Some(v) if v != SCHEMA_VERSION.to_string() => {
                 return Err(incompatible(format!(
                     "schema version {v}, this program reads {SCHEMA_VERSION}"
@@ -182,7 +188,9 @@ impl StateDb {
     /// Highest committed sequence number (0 when the journal is empty).
     pub fn last_seq(&self) -> Result<u64, PersistError> {
         self.conn
-            .query_row("SELECT COALESCE(MAX(seq), 0) FROM journal", [], |r| r.get::<_, i64>(0))
+            .query_row("SELECT COALESCE(MAX(seq), 0) FROM journal", [], |r| {
+                r.get::<_, i64>(0)
+            })
             .map(|s| s as u64)
             .map_err(self.err("cannot read the journal"))
     }
@@ -191,7 +199,10 @@ impl StateDb {
     /// returns Ok, all of them are durable; on error, none is.
     pub fn append(&mut self, entries: &[(u64, Entry)]) -> Result<(), PersistError> {
         let path = self.path.clone();
-        let tx = self.conn.transaction().map_err(sql(&path, "cannot begin a commit"))?;
+        let tx = self
+            .conn
+            .transaction()
+            .map_err(sql(&path, "cannot begin a commit"))?;
         {
             let mut stmt = tx
                 .prepare_cached(
@@ -273,7 +284,9 @@ impl StateDb {
                 seq,
                 reason,
             };
-            let seq = row.get::<_, i64>(0).map_err(|e| corrupt(expected, e.to_string()))? as u64;
+            let seq = row
+                .get::<_, i64>(0)
+                .map_err(|e| corrupt(expected, e.to_string()))? as u64;
             if seq != expected {
                 return Err(corrupt(expected, format!("missing (the next entry is {seq})")));
             }
@@ -293,7 +306,10 @@ impl StateDb {
         let body = snapshot.encode();
         let crc = i64::from(crc32fast::hash(&body));
         let path = self.path.clone();
-        let tx = self.conn.transaction().map_err(sql(&path, "cannot begin a snapshot"))?;
+        let tx = self
+            .conn
+            .transaction()
+            .map_err(sql(&path, "cannot begin a snapshot"))?;
         tx.execute(
             "INSERT OR REPLACE INTO snapshots (seq, version, body, crc) VALUES (?1, ?2, ?3, ?4)",
             params![snapshot.seq as i64, SNAPSHOT_VERSION, body, crc],
@@ -327,7 +343,9 @@ impl StateDb {
         for row in rows {
             let (seq, version, body, crc) = row.map_err(self.err("cannot read a snapshot"))?;
             let snapshot = if version != i64::from(SNAPSHOT_VERSION) {
-                Err(format!("format version {version}, this program reads {SNAPSHOT_VERSION}"))
+                Err(format!(
+                    "format version {version}, this program reads {SNAPSHOT_VERSION}"
+                ))
             } else if i64::from(crc32fast::hash(&body)) != crc {
                 Err("checksum mismatch".into())
             } else {
@@ -355,14 +373,19 @@ fn sql(path: &Path, what: &'static str) -> impl FnOnce(rusqlite::Error) -> Persi
 
 fn decode_row(row: &rusqlite::Row<'_>) -> Result<(Entry, u32), String> {
     let e = |e: rusqlite::Error| e.to_string();
-    let crc = u32::try_from(row.get::<_, i64>(11).map_err(e)?).map_err(|_| "bad checksum value".to_owned())?;
+    let crc =
+        u32::try_from(row.get::<_, i64>(11).map_err(e)?).map_err(|_| "bad checksum value".to_owned())?;
     let entry = match row.get::<_, i64>(1).map_err(e)? {
         0 => Entry::Outcome(OutcomeRecord {
             source: row.get(2).map_err(e)?,
             trial_id: row.get::<_, i64>(3).map_err(e)? as u64,
             orientation: row.get(4).map_err(e)?,
             approach: row.get(5).map_err(e)?,
-            extents: [row.get(6).map_err(e)?, row.get(7).map_err(e)?, row.get(8).map_err(e)?],
+            extents: [
+                row.get(6).map_err(e)?,
+                row.get(7).map_err(e)?,
+                row.get(8).map_err(e)?,
+            ],
             success: row.get(9).map_err(e)?,
         }),
         1 => Entry::Params(parse_params(&row.get::<_, String>(10).map_err(e)?)?),

@@ -89,8 +89,16 @@ pub fn parse_params(text: &str) -> Result<LearnerValidParams, String> {
         let (name, value) = pair
             .split_once('=')
             .ok_or_else(|| format!("parameter entry '{pair}' is not name=value"))?;
-        let f = || value.parse::<f64>().map_err(|_| format!("{name}: '{value}' is not a number"));
-        let n = || value.parse::<usize>().map_err(|_| format!("{name}: '{value}' is not a count"));
+        let f = || {
+            value
+                .parse::<f64>()
+                .map_err(|_| format!("{name}: '{value}' is not a number"))
+        };
+        let n = || {
+            value
+                .parse::<usize>()
+                .map_err(|_| format!("{name}: '{value}' is not a count"))
+        };
         p = match name {
             "alpha" => p.alpha(f()?),
             "p_min" => p.p_min(f()?),

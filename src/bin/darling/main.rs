@@ -6,6 +6,7 @@
 mod learning_args;
 mod replay;
 mod simulate;
+mod state;
 
 use std::process::ExitCode;
 
@@ -25,6 +26,14 @@ enum Command {
     Replay(replay::ReplayArgs),
     /// Run the paper's jammed-finger experiment (§3.1) and write its figures.
     Simulate(simulate::SimulateArgs),
+    /// Write a feasibility node's state as CSV: exemplars and weights per map, and the journal.
+    Export(state::ExportArgs),
+    /// Replay an exported journal (CSV) into a new state directory.
+    Import(state::ImportArgs),
+    /// Copy the intact part of a damaged state directory into a new one.
+    Recover(state::RecoverArgs),
+    /// Check a state directory: every journal entry intact, restore equal to a full replay.
+    Verify(state::VerifyArgs),
 }
 
 fn main() -> ExitCode {
@@ -32,6 +41,10 @@ fn main() -> ExitCode {
     let result = match &cli.command {
         Command::Replay(args) => replay::run(args),
         Command::Simulate(args) => simulate::run(args),
+        Command::Export(args) => state::export(args),
+        Command::Import(args) => state::import(args),
+        Command::Recover(args) => state::recover(args),
+        Command::Verify(args) => state::verify(args),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,

@@ -4,7 +4,7 @@
 pub mod image;
 pub mod node;
 pub mod params;
-pub mod state;
-pub mod restore;
-pub mod writer;
 pub mod persistence;
+pub mod restore;
+pub mod state;
+pub mod writer;

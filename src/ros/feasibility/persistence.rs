@@ -88,7 +88,8 @@ pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyho
         // No writer: the channel only ever reports that it is closed.
         let (_, done) = mpsc::unbounded_channel();
         log::info!("persist is false: the learned state lives in memory only");
-        let state = FeasibilityState::new(startup).map_err(|e| anyhow!("cannot build the selection maps: {e}"))?;
+        let state =
+            FeasibilityState::new(startup).map_err(|e| anyhow!("cannot build the selection maps: {e}"))?;
         return Ok(Opened {
             state,
             durability: Durability {
@@ -107,7 +108,10 @@ pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyho
     let db = StateDb::open(&dir, &fingerprint).map_err(|e| anyhow!("cannot open the state: {e}"))?;
     let restored = restore(&db).map_err(|e| anyhow!("cannot restore the state: {e}"))?;
     for s in &restored.skipped {
-        log::warn!("{}: passed over a damaged {s}; the journal replaces it", db.path().display());
+        log::warn!(
+            "{}: passed over a damaged {s}; the journal replaces it",
+            db.path().display()
+        );
     }
     log::info!(
         "restored {} outcomes from {} in {:.3} s (snapshot at entry {}, {} entries replayed)",

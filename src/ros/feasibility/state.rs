@@ -295,7 +295,12 @@ impl FeasibilityState {
         // Checked when admitted; the core's own checks would only repeat ours.
         let observed = self
             .maps
-            .observe(&record.orientation, &record.approach, &record.extents, record.success)
+            .observe(
+                &record.orientation,
+                &record.approach,
+                &record.extents,
+                record.success,
+            )
             .ok()?;
         observed.rebuild_due.then_some(map)
     }

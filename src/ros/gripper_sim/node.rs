@@ -21,7 +21,9 @@ use crate::ros::{
     msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome},
     param_server::{ApplyFn, ParamServer},
     param_store::ParamStore,
-    qos, runtime,
+    qos,
+    resend::ResendHistory,
+    runtime,
     service_util::ReplyGate,
     std_msgs::{Float64, SetBoolRequest, SetBoolResponse},
 };
@@ -126,6 +128,16 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
         .map_err(|e| anyhow!("{e}"))?,
     ));
 
+    let base = store.i64("trial_id_base").unwrap_or(-1);
+    let base = u64::try_from(base).unwrap_or_else(|_| {
+        std::time::SystemTime::now()
+            .duration_since(std::time::UNIX_EPOCH)
+            .map_or(0, |d| d.as_micros() as u64)
+    });
+    sim.borrow_mut().number_trials_after(base);
+    let mut history =
+        ResendHistory::new(usize::try_from(store.i64("resend_history").unwrap_or(10_000)).unwrap_or(10_000));
+
     let context = runtime::create_context(&setup)?;
     let mut node = runtime::create_node(&context, &setup)?;
     runtime::attach_rosout(&node);
@@ -217,10 +229,22 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
     let mut rate = store.borrow().f64("rate_hz").unwrap_or(50.0);
     let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / rate));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut watch = tokio::time::interval(Duration::from_millis(20));
+    history.on_subscribers(outcomes.get_subscription_count(&node));
     log::info!("publishing trials at {rate} Hz on {outcome_name}");
     loop {
         tokio::select! {
             () = &mut shutdown => break,
+            _ = watch.tick() => {
+                if let Some(again) = history.on_subscribers(outcomes.get_subscription_count(&node)) {
+                    log::info!("the outcome subscribers changed: re-publishing the last {} trials", again.len());
+                    for o in again {
+                        if let Err(e) = outcomes.async_publish(o).await {
+                            log::warn!("cannot re-publish a trial: {e:?}");
+                        }
+                    }
+                }
+            }
             Some(r) = jam_requests.next() => match r {
                 Ok((id, req)) => {
                     let message = {
@@ -246,10 +270,11 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
                     )
                 };
                 let (outcome, jammed_now) = sim.borrow_mut().next_outcome(jam_after);
+                let trial = sim.borrow().trials();
                 if jammed_now {
-                    log::warn!("finger jammed after {} trials", outcome.trial_id - 1);
+                    log::warn!("finger jammed after {} trials", trial - 1);
                 }
-                let trial = outcome.trial_id;
+                history.record(&outcome);
                 if let Err(e) = outcomes.async_publish(outcome).await {
                     log::warn!("cannot publish trial {trial}: {e:?}");
                 }

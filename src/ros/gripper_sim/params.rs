@@ -107,6 +107,28 @@ pub fn specs() -> Vec<ParamSpec> {
             "Source name put into each GraspOutcome",
         ),
         spec(
+            "trial_id_base",
+            Integer(-1),
+            Range::Integer {
+                from: -1,
+                to: i64::MAX,
+            },
+            true,
+            "Trial ids are base + 1, base + 2, ...; -1: microseconds since the Unix epoch at start, \
+             so a restarted simulator never reuses an id the learner already has",
+        ),
+        spec(
+            "resend_history",
+            Integer(10_000),
+            Range::Integer {
+                from: 0,
+                to: 10_000_000,
+            },
+            true,
+            "Trials kept and re-published whenever the set of learners subscribed changes \
+             (a restarted learner catches up; it drops what it already has)",
+        ),
+        spec(
             "combinations",
             StringArray(all),
             Range::None,

@@ -59,6 +59,7 @@ pub struct GripperSim {
     fingers: FingerState,
     auto_jam_done: bool,
     queries: Vec<SuperquadricObject>,
+    id_base: u64,
 }
 
 impl GripperSim {
@@ -86,7 +87,15 @@ impl GripperSim {
             fingers: FingerState::Healthy,
             auto_jam_done: false,
             queries,
+            id_base: 0,
         })
+    }
+
+    /// Numbers trials from `base + 1` on, so that runs of the simulator do
+    /// not reuse the trial ids of earlier runs (a learner with durable state
+    /// would drop them as duplicates).
+    pub fn number_trials_after(&mut self, base: u64) {
+        self.id_base = base;
     }
 
     /// Changes the label noise for the following trials.
@@ -132,7 +141,7 @@ impl GripperSim {
         let outcome = GraspOutcome {
             stamp: Time::now(),
             source: self.source.clone(),
-            trial_id: self.trials,
+            trial_id: self.id_base + self.trials,
             orientation: orientation.name().to_owned(),
             approach: approach.name().to_owned(),
             object_extents: trial.object.description().to_vec(),

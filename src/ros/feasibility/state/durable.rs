@@ -3,7 +3,7 @@
 //! take and restore snapshots. No I/O here: the node and the restore code
 //! move the bytes.
 
-use super::{FeasibilityState, MapStatus, Rejection, RebuildJob, TrialIds};
+use super::{FeasibilityState, MapStatus, RebuildJob, Rejection, TrialIds};
 use crate::core::forgetting::StoreParts;
 use crate::core::{Learner, LearnerValidParams};
 use crate::persist::{Entry, MapSnapshot, OutcomeRecord, Snapshot, SourceIds};
@@ -45,7 +45,12 @@ impl FeasibilityState {
                 super::check_extents(&o.extents).map_err(|e| e.to_string())?;
                 self.map_index(&o.orientation, &o.approach)
                     .map_err(|e| e.to_string())?;
-                if !self.trial_ids.entry(o.source.clone()).or_default().insert(o.trial_id) {
+                if !self
+                    .trial_ids
+                    .entry(o.source.clone())
+                    .or_default()
+                    .insert(o.trial_id)
+                {
                     return Err(format!(
                         "trial {} of source '{}' is journaled twice",
                         o.trial_id, o.source
@@ -149,7 +154,10 @@ impl FeasibilityState {
                 ));
             }
             if saved.store.dims != m.attributes().len() {
-                return Err(format!("map {}/{}: wrong number of attributes", saved.orientation, saved.approach));
+                return Err(format!(
+                    "map {}/{}: wrong number of attributes",
+                    saved.orientation, saved.approach
+                ));
             }
             let parts: StoreParts = saved.store.clone();
             *m.learner_mut() = Learner::from_parts(parts, saved.observations, snapshot.params.clone())

@@ -1,0 +1,199 @@
+//! The durable state without ROS: a node-like driver admits outcomes,
+//! commits them in batches, snapshots now and then and changes parameters;
+//! restoring (snapshot + journal suffix) must equal both the live state and
+//! a replay of the whole journal, bit for bit: every store slot by slot
+//! (ids, weights, locations), the trial-id windows, and the trees built over
+//! the restored stores. Damaged files must be refused or passed over.
+
+use darling_grasp::core::LearnerParams;
+use darling_grasp::persist::{Entry, PersistError, StateDb};
+use darling_grasp::ros::feasibility::restore::{fresh, replay_journal, restore};
+use darling_grasp::ros::feasibility::state::FeasibilityState;
+use darling_grasp::ros::msgs::GraspOutcome;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+
+const COMBOS: [(&str, &str); 4] = [("z_up", "z"), ("z_up", "x"), ("x_up", "x"), ("y_up", "z")];
+
+fn outcome(rng: &mut ChaCha8Rng, id: u64) -> GraspOutcome {
+    let mut e = [
+        rng.random_range(0.005..0.08),
+        rng.random_range(0.005..0.08),
+        rng.random_range(0.005..0.08),
+    ];
+    e.sort_by(f64::total_cmp);
+    let (o, a) = COMBOS[rng.random_range(0..COMBOS.len())];
+    GraspOutcome {
+        source: format!("robot{}", id % 3),
+        trial_id: id / 3,
+        orientation: o.into(),
+        approach: a.into(),
+        object_extents: e.to_vec(),
+        success: e[0] < 0.038,
+        ..GraspOutcome::default()
+    }
+}
+
+/// The comparable content of a state: the snapshot bytes (every slot, bit
+/// for bit) and each map's tree as printed by Debug (f64 printed exactly).
+fn fingerprint(state: &FeasibilityState, seq: u64) -> (Vec<u8>, Vec<String>) {
+    let trees = state
+        .maps()
+        .maps()
+        .iter()
+        .map(|m| format!("{:?}", m.learner().tree()))
+        .collect();
+    (state.snapshot(seq).encode(), trees)
+}
+
+/// Drives a state like the node: admit, commit a batch, learn it; snapshot
+/// every `snapshot_every` entries; one parameter change half way.
+fn run(db: &mut StateDb, n: u64, batch: usize, snapshot_every: u64, seed: u64) -> (FeasibilityState, u64) {
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let params = LearnerParams::default().rebuild_every(20).check().unwrap();
+    let mut live = FeasibilityState::new(params.clone()).unwrap();
+    let mut seq = 0;
+    let mut last_snapshot = 0;
+    let mut pending = vec![(1, Entry::Params(params))];
+    seq += 1;
+    for i in 0..n {
+        let mut o = outcome(&mut rng, i);
+        if i % 97 == 5 {
+            o.trial_id = o.trial_id.saturating_sub(1); // a duplicate delivery
+        }
+        if let Ok(rec) = live.admit(&o) {
+            seq += 1;
+            pending.push((seq, Entry::Outcome(rec)));
+        }
+        if i == n / 2 {
+            seq += 1;
+            let p = LearnerParams::default().tau(0.7).beta(0.02).check().unwrap();
+            pending.push((seq, Entry::Params(p)));
+        }
+        if pending.len() >= batch {
+            db.append(&pending).unwrap();
+            for (_, e) in pending.drain(..) {
+                for job in live.apply_committed(&e) {
+                    let (m, t) = job.build();
+                    live.install(m, t, 0.0);
+                }
+            }
+            if seq - last_snapshot >= snapshot_every {
+                db.save_snapshot(&live.snapshot(seq)).unwrap();
+                last_snapshot = seq;
+            }
+        }
+    }
+    db.append(&pending).unwrap();
+    for (_, e) in pending.drain(..) {
+        live.apply_committed(&e);
+    }
+    (live, seq)
+}
+
+#[test]
+fn restore_equals_replay_and_the_live_state_bit_for_bit() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = fresh().unwrap().maps_fingerprint();
+    let mut db = StateDb::open(dir.path(), &maps).unwrap();
+    let (mut live, seq) = run(&mut db, 6000, 37, 1000, 7);
+    drop(db);
+    let db = StateDb::open(dir.path(), &maps).unwrap();
+    let restored = restore(&db).unwrap();
+    assert_eq!(restored.seq, seq);
+    assert!(
+        restored.snapshot_seq.is_some_and(|s| s > seq - 1100),
+        "{:?}",
+        restored.snapshot_seq
+    );
+    assert!(restored.replayed < 1100 && restored.skipped.is_empty());
+    let (reference, n) = replay_journal(&db).unwrap();
+    assert_eq!(n, seq);
+    live.rebuild_all_now();
+    let want = fingerprint(&reference, seq);
+    assert_eq!(fingerprint(&restored.state, seq), want);
+    assert_eq!(fingerprint(&live, seq), want);
+    assert!(
+        reference.counters.accepted > 5500,
+        "{}",
+        reference.counters.accepted
+    );
+    // Duplicates stay duplicates across the restart.
+    let mut again = restored.state;
+    let mut rng = ChaCha8Rng::seed_from_u64(7);
+    let first = outcome(&mut rng, 0);
+    assert_eq!(again.admit(&first).unwrap_err().kind(), "duplicate");
+}
+
+#[test]
+fn a_damaged_snapshot_is_passed_over_and_a_damaged_entry_is_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = fresh().unwrap().maps_fingerprint();
+    let mut db = StateDb::open(dir.path(), &maps).unwrap();
+    let (_, seq) = run(&mut db, 3000, 50, 500, 3);
+    drop(db);
+    let path = dir.path().join("state.sqlite3");
+    let conn = rusqlite::Connection::open(&path).unwrap();
+    // Flip one byte in the newest snapshot.
+    conn.execute(
+        "UPDATE snapshots SET body = CAST(substr(body, 1, 100) || X'FF' || substr(body, 102) AS BLOB) \
+         WHERE seq = (SELECT MAX(seq) FROM snapshots)",
+        [],
+    )
+    .unwrap();
+    drop(conn);
+    let db = StateDb::open(dir.path(), &maps).unwrap();
+    let restored = restore(&db).unwrap();
+    assert_eq!(restored.skipped.len(), 1, "{:?}", restored.skipped);
+    assert!(restored.skipped[0].contains("checksum"), "{:?}", restored.skipped);
+    let (reference, _) = replay_journal(&db).unwrap();
+    assert_eq!(fingerprint(&restored.state, seq), fingerprint(&reference, seq));
+    drop(db);
+    // Change one learned outcome behind the checksum's back.
+    let conn = rusqlite::Connection::open(&path).unwrap();
+    conn.execute("UPDATE journal SET success = 1 - success WHERE seq = 1234", [])
+        .unwrap();
+    drop(conn);
+    // The restore does not need entry 1234 (a snapshot covers it), so it
+    // runs; a full replay reads it and refuses.
+    let db = StateDb::open(dir.path(), &maps).unwrap();
+    assert!(restored.snapshot_seq.is_some_and(|s| s > 1234));
+    assert!(restore(&db).is_ok());
+    let err = replay_journal(&db).err().expect("refused");
+    assert!(err.to_string().contains("journal entry 1234 is damaged"), "{err}");
+    drop(db);
+    // Damage in the suffix a restore replays: refused, naming the entry.
+    let conn = rusqlite::Connection::open(&path).unwrap();
+    conn.execute("UPDATE journal SET a_x = a_x * 2 WHERE seq = ?1", [seq as i64])
+        .unwrap();
+    drop(conn);
+    let db = StateDb::open(dir.path(), &maps).unwrap();
+    let err = restore(&db).err().expect("a damaged entry must be refused");
+    assert!(
+        matches!(err, PersistError::CorruptEntry { seq: s, .. } if s == seq),
+        "{err}"
+    );
+    assert!(err.to_string().contains("darling recover"), "{err}");
+}
+
+#[test]
+fn a_second_opener_a_foreign_file_and_other_maps_are_refused() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = fresh().unwrap().maps_fingerprint();
+    let db = StateDb::open(dir.path(), &maps).unwrap();
+    let err = StateDb::open(dir.path(), &maps).err().expect("locked");
+    assert!(err.to_string().contains("another node"), "{err}");
+    drop(db);
+    let err = StateDb::open(dir.path(), "z_up/z(a_x)")
+        .err()
+        .expect("other maps");
+    assert!(err.to_string().contains("selection maps"), "{err}");
+    let other = tempfile::tempdir().unwrap();
+    std::fs::write(
+        other.path().join("state.sqlite3"),
+        b"this is not a database, just text",
+    )
+    .unwrap();
+    let err = StateDb::open(other.path(), &maps).err().expect("not a database");
+    assert!(err.to_string().contains("state.sqlite3"), "{err}");
+}
