@@ -30,8 +30,8 @@ pub enum PersistError {
         /// SQLite's error.
         source: rusqlite::Error,
     },
-    /// The state directory cannot be created.
-    #[error("{path}: cannot create the state directory: {source}")]
+    /// The state directory cannot be created or written.
+    #[error("{path}: cannot create or write the state directory: {source}")]
     Dir {
         /// The directory.
         path: PathBuf,
@@ -98,6 +98,7 @@ impl StateDb {
             path: dir.to_owned(),
             source,
         })?;
+        probe_writable(dir)?;
         let path = dir.join(DB_FILE);
         let conn = Connection::open(&path).map_err(sql(&path, "cannot open"))?;
         let db = Self { conn, path };
@@ -364,6 +365,18 @@ impl StateDb {
         }
         Ok(out)
     }
+}
+
+/// Names a read-only or full directory plainly, before SQLite's own
+/// (vaguer) error for it.
+fn probe_writable(dir: &Path) -> Result<(), PersistError> {
+    let probe = dir.join(".write_probe");
+    let written = std::fs::write(&probe, b"x");
+    let _ = std::fs::remove_file(&probe);
+    written.map_err(|source| PersistError::Dir {
+        path: dir.to_owned(),
+        source,
+    })
 }
 
 fn sql(path: &Path, what: &'static str) -> impl FnOnce(rusqlite::Error) -> PersistError {

@@ -5,6 +5,29 @@
 //! so re-sending is always safe.
 
 use std::collections::VecDeque;
+use std::time::Duration;
+
+use ros2_client::Publisher;
+use ros2_client::WriteError;
+use serde::Serialize;
+
+/// Tries to publish for about a second while the writer's queue is full
+/// (a reliable reader that stopped acknowledging, e.g. a learner killed a
+/// moment ago), instead of dropping the message at the first refusal.
+pub async fn publish_patiently<M: Serialize + std::fmt::Debug>(publisher: &Publisher<M>, message: M) -> Result<(), String> {
+    let mut message = message;
+    for _ in 0..100 {
+        match publisher.async_publish(message).await {
+            Ok(()) => return Ok(()),
+            Err(WriteError::WouldBlock { data }) => {
+                message = data;
+                tokio::time::sleep(Duration::from_millis(10)).await;
+            }
+            Err(e) => return Err(format!("{e:?}")),
+        }
+    }
+    Err("the writer stayed blocked for 1 s".into())
+}
 
 /// The last `depth` messages and the subscriber count last seen.
 #[derive(Debug)]

@@ -22,7 +22,7 @@ use crate::ros::{
     param_server::{ApplyFn, ParamServer},
     param_store::ParamStore,
     qos,
-    resend::ResendHistory,
+    resend::{ResendHistory, publish_patiently},
     runtime,
     service_util::ReplyGate,
     std_msgs::{Float64, SetBoolRequest, SetBoolResponse},
@@ -239,8 +239,8 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
                 if let Some(again) = history.on_subscribers(outcomes.get_subscription_count(&node)) {
                     log::info!("the outcome subscribers changed: re-publishing the last {} trials", again.len());
                     for o in again {
-                        if let Err(e) = outcomes.async_publish(o).await {
-                            log::warn!("cannot re-publish a trial: {e:?}");
+                        if let Err(e) = publish_patiently(&outcomes, o).await {
+                            log::warn!("cannot re-publish a trial: {e}");
                         }
                     }
                 }
@@ -275,8 +275,8 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
                     log::warn!("finger jammed after {} trials", trial - 1);
                 }
                 history.record(&outcome);
-                if let Err(e) = outcomes.async_publish(outcome).await {
-                    log::warn!("cannot publish trial {trial}: {e:?}");
+                if let Err(e) = publish_patiently(&outcomes, outcome).await {
+                    log::warn!("cannot publish trial {trial}: {e}");
                 }
                 if trial.is_multiple_of(eval_every) || trial == max_trials {
                     match measure(&sim, &client).await {

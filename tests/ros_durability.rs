@@ -1,0 +1,669 @@
+//! Fault tests of the feasibility node's durable state, against the real
+//! binary: kill -9 at random moments while outcomes stream in at 2,000/s
+//! (restored state = replay of the journal, bit for bit; nothing
+//! acknowledged lost; nothing sent lost once the publisher re-sends);
+//! clients that keep calling through restarts; a full disk, a read-only
+//! state directory, truncated and damaged files.
+//!
+//! Each test runs in private network and mount namespaces (it re-runs itself
+//! under `unshare -n -m`, needs root), so DDS stays on loopback and the
+//! small tmpfs mounts never reach the host.
+
+use std::cell::Cell;
+use std::fs::File;
+use std::net::{IpAddr, Ipv4Addr};
+use std::path::{Path, PathBuf};
+use std::process::{Child, Command, Stdio};
+use std::rc::Rc;
+use std::time::{Duration, Instant};
+
+use darling_grasp::core::LearnerParams;
+use darling_grasp::gripper::selection_map_specs;
+use darling_grasp::persist::{Entry, StateDb};
+use darling_grasp::ros::feasibility::restore::{fresh, replay_journal, restore};
+use darling_grasp::ros::feasibility::state::FeasibilityState;
+use darling_grasp::ros::msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
+use darling_grasp::ros::qos;
+use darling_grasp::ros::resend::{ResendHistory, publish_patiently};
+use darling_grasp::ros::std_msgs::DiagnosticArray;
+use futures::StreamExt;
+use rand::{Rng, SeedableRng};
+use rand_chacha::ChaCha8Rng;
+use ros2_client::{
+    Client, Context, Name, Node, NodeName, NodeOptions, Publisher, ServiceMapping,
+    dds::rustdds::DomainParticipantBuilder,
+};
+
+const LEARNER: &str = env!("CARGO_BIN_EXE_feasibility_node");
+const DARLING: &str = env!("CARGO_BIN_EXE_darling");
+const ISOLATED: &str = "DARLING_DURABILITY_ISOLATED";
+/// Outcomes per second from the test publisher.
+const RATE: u64 = 2000;
+
+/// Re-runs `test` under `unshare -n -m` (loopback only, private mounts)
+/// unless already there; returns whether to run the body here.
+fn isolated(test: &str) -> bool {
+    if std::env::var_os(ISOLATED).is_some() {
+        return true;
+    }
+    let exe = std::env::current_exe().expect("test executable");
+    let out = Command::new("unshare")
+        .args([
+            "-n",
+            "-m",
+            "sh",
+            "-c",
+            "ip link set lo up && ip link set lo multicast on && exec \"$0\" \"$@\"",
+        ])
+        .arg(&exe)
+        .args(["--exact", test, "--nocapture", "--test-threads", "1"])
+        .env(ISOLATED, "1")
+        .output()
+        .unwrap_or_else(|e| panic!("cannot run `unshare -n -m` ({e}): these tests need util-linux, iproute2 and root"));
+    assert!(
+        out.status.success(),
+        "{test} failed inside its namespaces ({})\n--- stdout\n{}\n--- stderr\n{}",
+        out.status,
+        String::from_utf8_lossy(&out.stdout),
+        String::from_utf8_lossy(&out.stderr)
+    );
+    false
+}
+
+fn sh(cmd: &str) {
+    let st = Command::new("sh").args(["-c", cmd]).status().expect("sh");
+    assert!(st.success(), "`{cmd}` failed: {st}");
+}
+
+/// The feasibility node with its log in a file (readable while it runs).
+struct Learner {
+    child: Child,
+    log: PathBuf,
+}
+
+impl Learner {
+    fn start(domain: u16, state: &Path, log: PathBuf, extra: &[&str]) -> Learner {
+        let dir = format!("state_dir:={}", state.display());
+        let mut args = vec![
+            "--ros-args",
+            "-p",
+            &dir,
+            "-p",
+            "rebuild_every:=50",
+            "-p",
+            "snapshot_every:=3000",
+        ];
+        args.extend_from_slice(extra);
+        let child = Command::new(LEARNER)
+            .args(&args)
+            .env("ROS_DOMAIN_ID", domain.to_string())
+            .env("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
+            .stdout(Stdio::null())
+            .stderr(File::create(&log).expect("log file"))
+            .spawn()
+            .expect("start feasibility_node");
+        Learner { child, log }
+    }
+
+    fn log(&self) -> String {
+        std::fs::read_to_string(&self.log).unwrap_or_default()
+    }
+
+    fn kill9(&mut self) {
+        let _ = self.child.kill();
+        let _ = self.child.wait();
+    }
+
+    /// Waits up to `timeout` for the node to exit by itself.
+    fn exit_code(&mut self, timeout: Duration) -> Option<i32> {
+        let start = Instant::now();
+        while start.elapsed() < timeout {
+            if let Ok(Some(st)) = self.child.try_wait() {
+                return Some(st.code().unwrap_or(-1));
+            }
+            std::thread::sleep(Duration::from_millis(20));
+        }
+        None
+    }
+
+    fn interrupt(&mut self) -> Option<i32> {
+        let _ = Command::new("kill")
+            .args(["-INT", &self.child.id().to_string()])
+            .status();
+        self.exit_code(Duration::from_secs(20))
+    }
+}
+
+impl Drop for Learner {
+    fn drop(&mut self) {
+        self.kill9();
+    }
+}
+
+fn outcome(rng: &mut ChaCha8Rng, source: &str, id: u64) -> GraspOutcome {
+    let specs = selection_map_specs();
+    let spec = &specs[rng.random_range(0..specs.len())];
+    let mut e = [
+        rng.random_range(0.005..0.08),
+        rng.random_range(0.005..0.08),
+        rng.random_range(0.005..0.08),
+    ];
+    e.sort_by(f64::total_cmp);
+    GraspOutcome {
+        source: source.into(),
+        trial_id: id,
+        orientation: spec.orientation.clone(),
+        approach: spec.approach.clone(),
+        object_extents: e.to_vec(),
+        success: e[0] < 0.038 && rng.random_bool(0.9),
+        ..GraspOutcome::default()
+    }
+}
+
+/// What the test side observes of the node, shared between its tasks.
+#[derive(Default)]
+struct Seen {
+    /// Outcomes sent (distinct trial ids 1..=sent).
+    sent: Cell<u64>,
+    /// Highest `outcomes_accepted` the node reported on /diagnostics: acknowledged.
+    acked: Cell<u64>,
+    /// When the last /diagnostics arrived.
+    diag_at: Cell<Option<Instant>>,
+    /// When a feasibility call last got an answer.
+    answer_at: Cell<Option<Instant>>,
+    /// Calls answered / made.
+    calls: Cell<(u64, u64)>,
+    /// Ask the publisher to re-send its history now.
+    resend: Cell<bool>,
+    /// Stop publishing new outcomes.
+    pause: Cell<bool>,
+    stop: Cell<bool>,
+}
+
+struct TestNode {
+    node: Node,
+    _context: Context,
+}
+
+impl TestNode {
+    fn new(domain: u16) -> TestNode {
+        let participant = DomainParticipantBuilder::new(domain)
+            .with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)])
+            .build()
+            .expect("participant");
+        let context = Context::from_domain_participant(participant).expect("context");
+        let mut node = context
+            .new_node(
+                NodeName::new("/", "durability_test").expect("name"),
+                NodeOptions::new()
+                    .enable_rosout(false)
+                    .start_parameter_services(false),
+            )
+            .expect("node");
+        let spinner = node.spinner().expect("spinner");
+        tokio::task::spawn_local(async move {
+            let _ = spinner.spin().await;
+        });
+        TestNode {
+            node,
+            _context: context,
+        }
+    }
+
+    fn publisher(&mut self) -> Publisher<GraspOutcome> {
+        let t = self
+            .node
+            .create_topic(
+                &Name::parse("/grasp_outcomes").expect("topic"),
+                GraspOutcome::type_name(),
+                &qos::outcomes(),
+            )
+            .expect("topic");
+        self.node
+            .create_publisher(&t, Some(qos::outcomes()))
+            .expect("publisher")
+    }
+
+    fn client(&mut self) -> Client<GraspFeasibilityRequest, GraspFeasibilityResponse> {
+        self.node
+            .create_client(
+                ServiceMapping::Enhanced,
+                &Name::parse("/grasp_feasibility").expect("service"),
+                &GraspFeasibilityResponse::service_type_name(),
+                qos::services(),
+                qos::services(),
+            )
+            .expect("client")
+    }
+
+    /// Follows /diagnostics: the acknowledged count and when the node last spoke.
+    fn follow_diagnostics(&mut self, seen: Rc<Seen>) {
+        let t = self
+            .node
+            .create_topic(
+                &Name::parse("/diagnostics").expect("topic"),
+                DiagnosticArray::type_name(),
+                &qos::status(),
+            )
+            .expect("topic");
+        let sub = self
+            .node
+            .create_subscription::<DiagnosticArray>(&t, Some(qos::status()))
+            .expect("subscription");
+        tokio::task::spawn_local(async move {
+            let mut stream = Box::pin(sub.async_stream());
+            while let Some(r) = stream.next().await {
+                let Ok((msg, _)) = r else { continue };
+                let accepted = msg
+                    .status
+                    .first()
+                    .and_then(|s| s.values.iter().find(|kv| kv.key == "outcomes_accepted"))
+                    .and_then(|kv| kv.value.parse::<u64>().ok());
+                if let Some(a) = accepted {
+                    seen.acked.set(seen.acked.get().max(a));
+                    seen.diag_at.set(Some(Instant::now()));
+                }
+            }
+        });
+    }
+}
+
+/// Publishes `RATE` outcomes a second from source `source` with trial ids
+/// 1, 2, ..., keeping a history it re-sends when the subscribers change or
+/// when asked.
+fn spawn_publisher(publisher: Publisher<GraspOutcome>, node: Rc<Node>, seen: Rc<Seen>, source: &'static str, seed: u64) {
+    tokio::task::spawn_local(async move {
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut history = ResendHistory::new(200_000);
+        let mut tick = tokio::time::interval(Duration::from_millis(5));
+        let per_tick = RATE / 200;
+        while !seen.stop.get() {
+            tick.tick().await;
+            let count = publisher.get_subscription_count(&node);
+            let mut again = history.on_subscribers(count);
+            if seen.resend.replace(false) {
+                again = Some(history.all());
+            }
+            for o in again.into_iter().flatten() {
+                let _ = publish_patiently(&publisher, o).await;
+            }
+            if seen.pause.get() || count == 0 {
+                continue;
+            }
+            for _ in 0..per_tick {
+                let id = seen.sent.get() + 1;
+                let o = outcome(&mut rng, source, id);
+                history.record(&o);
+                seen.sent.set(id);
+                if let Err(e) = publish_patiently(&publisher, o).await {
+                    eprintln!("publish {id}: {e}");
+                }
+            }
+        }
+    });
+}
+
+/// Calls the service every 50 ms with a 1 s timeout, forever, never recreating the client.
+fn spawn_caller(client: Client<GraspFeasibilityRequest, GraspFeasibilityResponse>, seen: Rc<Seen>) {
+    tokio::task::spawn_local(async move {
+        let req = GraspFeasibilityRequest {
+            object_extents: vec![0.02, 0.05, 0.07],
+            ..Default::default()
+        };
+        while !seen.stop.get() {
+            let (ok, all) = seen.calls.get();
+            let answered = matches!(
+                tokio::time::timeout(Duration::from_secs(1), client.async_call_service(req.clone())).await,
+                Ok(Ok(r)) if r.status == GraspFeasibilityResponse::STATUS_OK
+            );
+            if answered {
+                seen.answer_at.set(Some(Instant::now()));
+            }
+            seen.calls.set((ok + u64::from(answered), all + 1));
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        }
+    });
+}
+
+async fn until(what: &str, timeout: Duration, log: impl Fn() -> String, mut cond: impl FnMut() -> bool) {
+    let start = Instant::now();
+    while !cond() {
+        assert!(start.elapsed() < timeout, "timed out waiting for {what}\n--- node log\n{}", log());
+        tokio::time::sleep(Duration::from_millis(20)).await;
+    }
+}
+
+fn run_local<F: std::future::Future<Output = ()>>(f: F) {
+    let rt = tokio::runtime::Builder::new_current_thread()
+        .enable_all()
+        .build()
+        .expect("runtime");
+    tokio::task::LocalSet::new().block_on(&rt, f);
+}
+
+/// The comparable content of a state: snapshot bytes (every store slot, bit
+/// for bit, and the trial-id windows) and each tree as printed exactly.
+fn fingerprint(state: &FeasibilityState, seq: u64) -> (Vec<u8>, Vec<String>) {
+    let trees = state
+        .maps()
+        .maps()
+        .iter()
+        .map(|m| format!("{:?}", m.learner().tree()))
+        .collect();
+    (state.snapshot(seq).encode(), trees)
+}
+
+/// Opens the state of a stopped node and checks restore == full replay.
+/// Returns the restored state and the number of outcomes it holds.
+fn check_restores_exactly(dir: &Path) -> (FeasibilityState, u64, u64) {
+    let db = StateDb::open(dir, &fresh().unwrap().maps_fingerprint()).expect("open the state");
+    let restored = restore(&db).expect("restore");
+    assert!(restored.skipped.is_empty(), "{:?}", restored.skipped);
+    let (reference, n) = replay_journal(&db).expect("replay");
+    assert_eq!(restored.seq, n);
+    assert!(
+        fingerprint(&restored.state, n) == fingerprint(&reference, n),
+        "the restored state differs from the replay of {n} entries"
+    );
+    let accepted = restored.state.counters.accepted;
+    (restored.state, accepted, n)
+}
+
+#[test]
+fn kill_9_under_load_restores_exactly_and_loses_nothing() {
+    if !isolated("kill_9_under_load_restores_exactly_and_loses_nothing") {
+        return;
+    }
+    let kills = 20;
+    let seed: u64 = std::env::var("DARLING_FAULT_SEED")
+        .ok()
+        .and_then(|s| s.parse().ok())
+        .unwrap_or_else(|| std::time::SystemTime::now().elapsed().map_or(1, |_| 1) + std::process::id() as u64);
+    eprintln!("fault test seed {seed} (set DARLING_FAULT_SEED to repeat)");
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let seen = Rc::new(Seen::default());
+        let mut t = TestNode::new(95);
+        let publisher = t.publisher();
+        let client = t.client();
+        t.follow_diagnostics(Rc::clone(&seen));
+        let node = Rc::new(t.node);
+        spawn_publisher(publisher, Rc::clone(&node), Rc::clone(&seen), "robot_a", seed);
+        spawn_caller(client, Rc::clone(&seen));
+        let mut prev_outcomes = 0;
+        for round in 0..=kills {
+            let log = tmp.path().join(format!("node{round}.log"));
+            let mut learner = Learner::start(95, &state, log, &[]);
+            let started = Instant::now();
+            let log = || learner_log(&tmp.path().join(format!("node{round}.log")));
+            until("the restarted node's /diagnostics", Duration::from_secs(30), log, || {
+                seen.diag_at.get().is_some_and(|t| t > started)
+            })
+            .await;
+            seen.resend.set(true);
+            until(
+                "an answer to the client that kept calling through the restart",
+                Duration::from_secs(15),
+                log,
+                || seen.answer_at.get().is_some_and(|t| t > started),
+            )
+            .await;
+            if round == kills {
+                // Catch up: stop sending, re-send the history, wait for all of it.
+                seen.pause.set(true);
+                seen.resend.set(true);
+                until("every sent outcome acknowledged", Duration::from_secs(60), log, || {
+                    seen.acked.get() == seen.sent.get()
+                })
+                .await;
+                assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
+                break;
+            }
+            tokio::time::sleep(Duration::from_millis(rng.random_range(300..1500))).await;
+            let acked = seen.acked.get();
+            learner.kill9();
+            let (_, outcomes, _) = check_restores_exactly(&state);
+            assert!(
+                outcomes >= acked,
+                "round {round}: {acked} outcomes were acknowledged but only {outcomes} are in the journal"
+            );
+            assert!(outcomes > prev_outcomes, "round {round}: nothing was committed");
+            prev_outcomes = outcomes;
+            eprintln!("round {round}: killed with {acked} acknowledged, {outcomes} committed, {} sent", seen.sent.get());
+        }
+        let (restored, outcomes, _) = check_restores_exactly(&state);
+        assert_eq!(outcomes, seen.sent.get(), "sent outcomes must all be committed, once");
+        let (ok, all) = seen.calls.get();
+        eprintln!("{outcomes} outcomes sent and committed across {kills} kills; {ok} of {all} calls answered");
+
+        // The trees served after a restart are those built over the restored stores.
+        let mut learner = Learner::start(95, &state, tmp.path().join("final.log"), &[]);
+        let started = Instant::now();
+        until("the final node", Duration::from_secs(30), || learner.log(), || {
+            seen.answer_at.get().is_some_and(|t| t > started)
+        })
+        .await;
+        let probe = {
+            let mut t2 = TestNode::new(95);
+            let c = t2.client();
+            (t2, c)
+        };
+        tokio::time::timeout(Duration::from_secs(20), probe.1.wait_for_service(&probe.0.node))
+            .await
+            .expect("service");
+        let mut expected = restored;
+        let mut qrng = ChaCha8Rng::seed_from_u64(seed + 1);
+        for _ in 0..40 {
+            let o = outcome(&mut qrng, "q", 0);
+            let req = GraspFeasibilityRequest {
+                object_extents: o.object_extents.clone(),
+                ..Default::default()
+            };
+            let got = loop {
+                if let Ok(Ok(r)) =
+                    tokio::time::timeout(Duration::from_secs(2), probe.1.async_call_service(req.clone())).await
+                {
+                    break r;
+                }
+            };
+            let want = expected.query(&req);
+            let key = |r: &GraspFeasibilityResponse| {
+                r.candidates
+                    .iter()
+                    .map(|c| {
+                        (
+                            c.orientation.clone(),
+                            c.approach.clone(),
+                            c.feasible,
+                            c.p_lower.to_bits(),
+                            c.p_upper.to_bits(),
+                            c.support,
+                        )
+                    })
+                    .collect::<Vec<_>>()
+            };
+            assert_eq!(key(&got), key(&want), "query {:?}", req.object_extents);
+        }
+        seen.stop.set(true);
+        assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
+    });
+}
+
+fn learner_log(path: &Path) -> String {
+    std::fs::read_to_string(path).unwrap_or_default()
+}
+
+/// A small valid state: 2,100 outcomes, snapshots every 500 entries (the
+/// last at entry 2,000, so 101 entries follow it).
+fn seed_state(dir: &Path) -> u64 {
+    let mut db = StateDb::open(dir, &fresh().unwrap().maps_fingerprint()).unwrap();
+    let params = LearnerParams::default().check().unwrap();
+    let mut state = FeasibilityState::new(params.clone()).unwrap();
+    let mut rng = ChaCha8Rng::seed_from_u64(11);
+    let mut seq = 1;
+    db.append(&[(1, Entry::Params(params.clone()))]).unwrap();
+    state.apply_committed(&Entry::Params(params));
+    for id in 1..=2100 {
+        let rec = state.admit(&outcome(&mut rng, "seed", id)).unwrap();
+        seq += 1;
+        let e = Entry::Outcome(rec);
+        db.append(&[(seq, e.clone())]).unwrap();
+        state.apply_committed(&e);
+        if seq % 500 == 0 {
+            db.save_snapshot(&state.snapshot(seq)).unwrap();
+        }
+    }
+    seq
+}
+
+fn digest(path: &Path) -> Vec<u8> {
+    std::fs::read(path).unwrap_or_default()
+}
+
+#[test]
+fn a_full_disk_stops_the_node_with_what_is_committed_intact() {
+    if !isolated("a_full_disk_stops_the_node_with_what_is_committed_intact") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let mnt = tmp.path().join("small");
+    std::fs::create_dir(&mnt).unwrap();
+    sh(&format!("mount -t tmpfs -o size=400k tmpfs {}", mnt.display()));
+    let state = mnt.join("state");
+    run_local(async {
+        let seen = Rc::new(Seen::default());
+        let mut t = TestNode::new(96);
+        let publisher = t.publisher();
+        t.follow_diagnostics(Rc::clone(&seen));
+        let node = Rc::new(t.node);
+        spawn_publisher(publisher, Rc::clone(&node), Rc::clone(&seen), "robot_b", 5);
+        let mut learner = Learner::start(96, &state, tmp.path().join("full.log"), &[]);
+        let code = loop {
+            if let Some(c) = learner.exit_code(Duration::from_millis(50)) {
+                break c;
+            }
+            assert!(seen.sent.get() < 400_000, "the disk never filled:\n{}", learner.log());
+            tokio::time::sleep(Duration::from_millis(50)).await;
+        };
+        let log = learner.log();
+        assert_eq!(code, 1, "{log}");
+        assert!(log.contains("full"), "no clear reason:\n{log}");
+        assert!(log.contains("are durable and intact"), "{log}");
+        let acked = seen.acked.get();
+        seen.stop.set(true);
+        // Room again: everything acknowledged is there, and restores exactly.
+        sh(&format!("mount -o remount,size=64m {}", mnt.display()));
+        let (_, outcomes, _) = check_restores_exactly(&state);
+        assert!(outcomes >= acked && acked > 0, "acknowledged {acked}, committed {outcomes}");
+        eprintln!("disk full after {outcomes} committed outcomes ({acked} acknowledged)");
+    });
+    sh(&format!("umount {}", mnt.display()));
+}
+
+#[test]
+fn read_only_truncated_and_damaged_state_is_refused_and_intact_parts_kept() {
+    if !isolated("read_only_truncated_and_damaged_state_is_refused_and_intact_parts_kept") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let good = tmp.path().join("good");
+    let entries = seed_state(&good);
+    let db_file = |d: &Path| d.join("state.sqlite3");
+    let refused = |dir: &Path, name: &str| -> String {
+        let mut l = Learner::start(97, dir, tmp.path().join(format!("{name}.log")), &[]);
+        let code = l.exit_code(Duration::from_secs(20));
+        let log = l.log();
+        assert_eq!(code, Some(1), "{name}: the node must refuse to start:\n{log}");
+        log
+    };
+    let copy = |name: &str| -> PathBuf {
+        let d = tmp.path().join(name);
+        std::fs::create_dir(&d).unwrap();
+        std::fs::copy(db_file(&good), db_file(&d)).unwrap();
+        d
+    };
+
+    // Read-only directory.
+    let ro = tmp.path().join("ro");
+    std::fs::create_dir(&ro).unwrap();
+    sh(&format!("mount -t tmpfs -o size=16m tmpfs {}", ro.display()));
+    std::fs::create_dir(ro.join("state")).unwrap();
+    std::fs::copy(db_file(&good), db_file(&ro.join("state"))).unwrap();
+    sh(&format!("mount -o remount,ro {}", ro.display()));
+    let log = refused(&ro.join("state"), "read_only");
+    assert!(log.to_lowercase().contains("read-only file system"), "{log}");
+    sh(&format!("mount -o remount,rw {}", ro.display()));
+    let (_, outcomes, n) = check_restores_exactly(&ro.join("state"));
+    assert_eq!((outcomes, n), (2100, entries));
+    sh(&format!("umount {}", ro.display()));
+
+    // Truncated database file: refused, and left as it was.
+    let cut = copy("truncated");
+    let len = std::fs::metadata(db_file(&cut)).unwrap().len();
+    File::options()
+        .write(true)
+        .open(db_file(&cut))
+        .unwrap()
+        .set_len(len * 6 / 10)
+        .unwrap();
+    let before = digest(&db_file(&cut));
+    let log = refused(&cut, "truncated");
+    assert!(log.contains("cannot"), "{log}");
+    assert!(digest(&db_file(&cut)) == before, "the node changed a damaged file");
+
+    // Not a database at all.
+    let junk = tmp.path().join("junk");
+    std::fs::create_dir(&junk).unwrap();
+    std::fs::write(db_file(&junk), vec![0x5a; 64 * 1024]).unwrap();
+    let log = refused(&junk, "junk");
+    assert!(log.contains("not a database"), "{log}");
+
+    // A damaged entry after the last snapshot: refused with its number; the
+    // intact prefix is recovered with `darling recover`.
+    let bad = copy("damaged");
+    let conn = rusqlite::Connection::open(db_file(&bad)).unwrap();
+    conn.execute("UPDATE journal SET a_y = a_y + 0.001 WHERE seq = ?1", [entries as i64 - 3])
+        .unwrap();
+    drop(conn);
+    let log = refused(&bad, "damaged");
+    let needle = format!("journal entry {} is damaged", entries - 3);
+    assert!(log.contains(&needle) && log.contains("darling recover"), "{log}");
+    let out = tmp.path().join("recovered");
+    let r = Command::new(DARLING)
+        .args(["recover", "--state-dir"])
+        .arg(&bad)
+        .arg("--out")
+        .arg(&out)
+        .output()
+        .unwrap();
+    let msg = String::from_utf8_lossy(&r.stderr);
+    assert!(r.status.success(), "{msg}");
+    assert!(msg.contains(&format!("recovered entries 1..={}", entries - 4)), "{msg}");
+    let (_, _, n) = check_restores_exactly(&out);
+    assert_eq!(n, entries - 4);
+
+    // A damaged snapshot: passed over with a warning; the journal replaces it.
+    let snap = copy("snapshot");
+    let conn = rusqlite::Connection::open(db_file(&snap)).unwrap();
+    let (seq, mut body): (i64, Vec<u8>) = conn
+        .query_row("SELECT seq, body FROM snapshots ORDER BY seq DESC LIMIT 1", [], |r| {
+            Ok((r.get(0)?, r.get(1)?))
+        })
+        .unwrap();
+    body[200] ^= 0xff;
+    conn.execute("UPDATE snapshots SET body = ?1 WHERE seq = ?2", rusqlite::params![body, seq])
+        .unwrap();
+    drop(conn);
+    let mut l = Learner::start(97, &snap, tmp.path().join("snapshot.log"), &[]);
+    let start = Instant::now();
+    while !l.log().contains("ready on domain") {
+        assert!(start.elapsed() < Duration::from_secs(30), "{}", l.log());
+        assert!(l.exit_code(Duration::from_millis(50)).is_none(), "{}", l.log());
+    }
+    assert_eq!(l.interrupt(), Some(0), "{}", l.log());
+    let log = l.log();
+    assert!(log.contains("passed over a damaged snapshot"), "{log}");
+    assert!(log.contains("restored 2100 outcomes"), "{log}");
+}
