@@ -22,6 +22,8 @@ if [[ -z "${DARLING_TEST_IN_NETNS:-}" ]]; then
   cargo clippy --all-targets --all-features -- -D warnings
   echo "test: building tests and binaries" >&2
   cargo build --bins
+  # The fault tests stream 2,000 outcomes/s into the optimised node.
+  cargo build --release --bin feasibility_node
   cargo test --all-features --no-run
   export DARLING_TEST_IN_NETNS=1
   exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && exec "$0"' "${BASH_SOURCE[0]}"

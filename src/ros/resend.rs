@@ -1,5 +1,5 @@
-//! A publisher's history of recent outcomes, re-sent whenever the set of
-//! matched subscribers changes, so a learner that restarts (after a crash,
+//! A publisher's history of recent outcomes, re-sent whenever a new
+//! subscriber matches, so a learner that restarts (after a crash,
 //! with the outcomes it had received but not committed lost) gets them
 //! again. The learner drops what it already has (same source and trial id),
 //! so re-sending is always safe.
@@ -7,14 +7,20 @@
 use std::collections::VecDeque;
 use std::time::Duration;
 
-use ros2_client::Publisher;
+use std::cell::Cell;
+use std::rc::Rc;
+
 use ros2_client::WriteError;
+use ros2_client::{EntityKind, GraphEvent, Node, NodeEvent, Publisher};
 use serde::Serialize;
 
 /// Tries to publish for about a second while the writer's queue is full
 /// (a reliable reader that stopped acknowledging, e.g. a learner killed a
 /// moment ago), instead of dropping the message at the first refusal.
-pub async fn publish_patiently<M: Serialize + std::fmt::Debug>(publisher: &Publisher<M>, message: M) -> Result<(), String> {
+pub async fn publish_patiently<M: Serialize + std::fmt::Debug>(
+    publisher: &Publisher<M>,
+    message: M,
+) -> Result<(), String> {
     let mut message = message;
     for _ in 0..100 {
         match publisher.async_publish(message).await {
@@ -29,12 +35,11 @@ pub async fn publish_patiently<M: Serialize + std::fmt::Debug>(publisher: &Publi
     Err("the writer stayed blocked for 1 s".into())
 }
 
-/// The last `depth` messages and the subscriber count last seen.
+/// The last `depth` messages.
 #[derive(Debug)]
 pub struct ResendHistory<M> {
     kept: VecDeque<M>,
     depth: usize,
-    subscribers: usize,
 }
 
 impl<M: Clone> ResendHistory<M> {
@@ -43,7 +48,6 @@ impl<M: Clone> ResendHistory<M> {
         Self {
             kept: VecDeque::with_capacity(depth.min(1 << 16)),
             depth,
-            subscribers: 0,
         }
     }
 
@@ -56,15 +60,6 @@ impl<M: Clone> ResendHistory<M> {
             self.kept.pop_front();
         }
         self.kept.push_back(m.clone());
-    }
-
-    /// Messages to publish again, oldest first, when the matched-subscriber
-    /// count changed since the last call (a new learner appeared, or an old
-    /// one was found gone while a new one may have taken its place).
-    pub fn on_subscribers(&mut self, count: usize) -> Option<Vec<M>> {
-        let changed = count != self.subscribers;
-        self.subscribers = count;
-        (changed && count > 0 && !self.kept.is_empty()).then(|| self.all())
     }
 
     /// Every kept message, oldest first.
@@ -83,21 +78,42 @@ impl<M: Clone> ResendHistory<M> {
     }
 }
 
+/// Raises the returned flag whenever a remote reader matches one of
+/// `node`'s writers — a learner (re)started — so the caller re-sends its
+/// history. Matching events carry the reader's GUID, so a restart is seen
+/// even when a dead reader's lease ends at the same moment (a count of
+/// matched readers would not change). Needs the node's spinner running;
+/// call inside a `LocalSet`.
+pub fn watch_new_readers(node: &Node) -> Option<Rc<Cell<bool>>> {
+    let events = node.status_receiver()?;
+    let flag = Rc::new(Cell::new(false));
+    let raised = Rc::clone(&flag);
+    tokio::task::spawn_local(async move {
+        while let Ok(event) = events.recv().await {
+            if let NodeEvent::Graph(GraphEvent::EntityDeclared(e)) = event
+                && e.kind == EntityKind::Subscription
+            {
+                raised.set(true);
+            }
+        }
+    });
+    Some(flag)
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;
 
     #[test]
-    fn keeps_the_newest_and_resends_on_a_change() {
+    fn keeps_the_newest() {
         let mut h = ResendHistory::new(3);
-        assert_eq!(h.on_subscribers(1), None);
+        assert!(h.is_empty());
         for i in 0..5 {
             h.record(&i);
         }
-        assert_eq!(h.on_subscribers(1), None);
-        assert_eq!(h.on_subscribers(2), Some(vec![2, 3, 4]));
-        assert_eq!(h.on_subscribers(2), None);
-        assert_eq!(h.on_subscribers(1), Some(vec![2, 3, 4]));
-        assert_eq!(h.on_subscribers(0), None);
+        assert_eq!(h.all(), vec![2, 3, 4]);
+        let mut none = ResendHistory::new(0);
+        none.record(&1);
+        assert!(none.is_empty());
     }
 }

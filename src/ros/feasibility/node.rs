@@ -437,7 +437,7 @@ async fn rebuilder(shared: Rc<Shared>, mut jobs: mpsc::UnboundedReceiver<Rebuild
 fn durability_report(d: &Durability, dir: Option<&std::path::Path>, report: &mut DiagnosticArray) {
     if let Some(status) = report.status.first_mut() {
         status.values.push(kv("journal_seq", d.applied));
-        status.values.push(kv("commit_backlog", d.pending.len()));
+        status.values.push(kv("commit_backlog", d.pending.backlog()));
         status.values.push(kv(
             "state_dir",
             dir.map_or("(persist is false)".to_owned(), |p| p.display().to_string()),

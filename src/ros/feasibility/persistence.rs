@@ -39,7 +39,21 @@ impl Durability {
         let Some(writer) = &self.writer else { return };
         let since = self.applied - self.last_snapshot;
         if since > 0 && (force || since >= self.snapshot_every) {
-            writer.snapshot(state.snapshot(self.applied));
+            let mut snapshot = state.snapshot(self.applied);
+            // Trial ids admitted but not yet committed are reserved in the
+            // state; the snapshot describes entry `applied`, without them.
+            for entry in self.pending.waiting() {
+                if let Entry::Outcome(o) = entry
+                    && let Some(s) = snapshot.sources.iter_mut().find(|s| s.source == o.source)
+                    && let Ok(i) = s.seen.binary_search(&o.trial_id)
+                {
+                    s.seen.remove(i);
+                }
+            }
+            snapshot
+                .sources
+                .retain(|s| s.floor.is_some() || !s.seen.is_empty());
+            writer.snapshot(snapshot);
             self.last_snapshot = self.applied;
         }
     }

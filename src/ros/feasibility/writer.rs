@@ -150,8 +150,13 @@ impl Pending {
         self.in_flight = false;
     }
 
-    /// Entries not yet durable.
-    pub fn len(&self) -> usize {
+    /// Entries waiting for a commit (not the batch in flight).
+    pub fn waiting(&self) -> impl Iterator<Item = &Entry> {
+        self.waiting.iter().map(|(_, e)| e)
+    }
+
+    /// Entries waiting for a commit (not the batch in flight).
+    pub fn backlog(&self) -> usize {
         self.waiting.len()
     }
 

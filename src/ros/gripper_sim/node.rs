@@ -22,7 +22,7 @@ use crate::ros::{
     param_server::{ApplyFn, ParamServer},
     param_store::ParamStore,
     qos,
-    resend::{ResendHistory, publish_patiently},
+    resend::{ResendHistory, publish_patiently, watch_new_readers},
     runtime,
     service_util::ReplyGate,
     std_msgs::{Float64, SetBoolRequest, SetBoolResponse},
@@ -230,15 +230,16 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
     let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / rate));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut watch = tokio::time::interval(Duration::from_millis(20));
-    history.on_subscribers(outcomes.get_subscription_count(&node));
+    let new_reader = watch_new_readers(&node).ok_or_else(|| anyhow!("the node has no spinner"))?;
+    new_reader.set(false);
     log::info!("publishing trials at {rate} Hz on {outcome_name}");
     loop {
         tokio::select! {
             () = &mut shutdown => break,
             _ = watch.tick() => {
-                if let Some(again) = history.on_subscribers(outcomes.get_subscription_count(&node)) {
-                    log::info!("the outcome subscribers changed: re-publishing the last {} trials", again.len());
-                    for o in again {
+                if new_reader.replace(false) && !history.is_empty() {
+                    log::info!("a subscriber matched: re-publishing the last {} trials", history.len());
+                    for o in history.all() {
                         if let Err(e) = publish_patiently(&outcomes, o).await {
                             log::warn!("cannot re-publish a trial: {e}");
                         }
