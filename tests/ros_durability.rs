@@ -401,8 +401,8 @@ fn check_restores_exactly(dir: &Path) -> (FeasibilityState, u64, u64) {
 }
 
 #[test]
-#[ignore = "fails at present: under repeated kills at 2,000/s the restarted node falls behind and \
-            outcomes beyond the re-sent history are lost (README, Durability: known gaps); run with \
+#[ignore = "does not pass yet: under repeated kills at 2,000/s the restarted node falls further \
+            behind what was sent (README, Durability: known gaps); run with \
             cargo test --test ros_durability -- --ignored"]
 fn kill_9_under_load_restores_exactly_and_loses_nothing() {
     if !isolated("kill_9_under_load_restores_exactly_and_loses_nothing") {
