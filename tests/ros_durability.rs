@@ -587,7 +587,7 @@ fn a_full_disk_stops_the_node_with_what_is_committed_intact() {
     let tmp = tempfile::tempdir().unwrap();
     let mnt = tmp.path().join("small");
     std::fs::create_dir(&mnt).unwrap();
-    sh(&format!("mount -t tmpfs -o size=400k tmpfs {}", mnt.display()));
+    sh(&format!("mount -t tmpfs -o size=2m tmpfs {}", mnt.display()));
     let state = mnt.join("state");
     run_local(async {
         let seen = Rc::new(Seen::default());
