@@ -68,7 +68,8 @@ impl Entry {
 /// to the same bits.
 pub fn params_text(p: &LearnerValidParams) -> String {
     format!(
-        "alpha={};p_min={};p_max={};tau={};beta={};theta={};rebuild_every={};bin_size={};max_depth={};max_split_dims={}",
+        "alpha={};p_min={};p_max={};tau={};beta={};theta={};rebuild_every={};bin_size={};max_depth={};max_split_dims={};\
+         variant={};tau_contradicted={}",
         p.alpha(),
         p.p_min(),
         p.p_max(),
@@ -78,7 +79,9 @@ pub fn params_text(p: &LearnerValidParams) -> String {
         p.rebuild_every(),
         p.bin_size(),
         p.max_depth(),
-        p.max_split_dims()
+        p.max_split_dims(),
+        p.variant(),
+        p.tau_contradicted()
     )
 }
 
@@ -110,6 +113,12 @@ pub fn parse_params(text: &str) -> Result<LearnerValidParams, String> {
             "bin_size" => p.bin_size(n()?),
             "max_depth" => p.max_depth(u32::try_from(n()?).map_err(|_| format!("max_depth: '{value}'"))?),
             "max_split_dims" => p.max_split_dims(n()?),
+            "variant" => p.variant(
+                value
+                    .parse()
+                    .map_err(|e: crate::core::ParamError| e.to_string())?,
+            ),
+            "tau_contradicted" => p.tau_contradicted(f()?),
             other => return Err(format!("unknown parameter '{other}'")),
         };
     }
@@ -129,6 +138,14 @@ mod tests {
             .check()
             .unwrap();
         assert_eq!(parse_params(&params_text(&p)).unwrap(), p);
+        let improved = p
+            .to_params()
+            .variant(crate::core::params::Variant::Improved)
+            .tau_contradicted(0.3)
+            .check()
+            .unwrap();
+        assert_eq!(parse_params(&params_text(&improved)).unwrap(), improved);
+        assert!(parse_params("variant=other").is_err());
         assert!(parse_params("alpha=2").is_err());
         assert!(parse_params("bogus=1").is_err());
     }
