@@ -22,12 +22,18 @@ if [[ -z "${DARLING_TEST_IN_NETNS:-}" ]]; then
   cargo clippy --all-targets --all-features -- -D warnings
   echo "test: building tests and binaries" >&2
   cargo build --bins
+  # The fault tests stream 2,000 outcomes/s into the optimised node.
+  cargo build --release --bin feasibility_node
   cargo test --all-features --no-run
   export DARLING_TEST_IN_NETNS=1
   exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && exec "$0"' "${BASH_SOURCE[0]}"
 fi
 
 export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrtps_cpp
+# The learner keeps durable state under XDG_DATA_HOME: a fresh one per run.
+XDG_DATA_HOME="$(mktemp -d)"
+export XDG_DATA_HOME
+trap 'rm -rf "$XDG_DATA_HOME"' EXIT
 echo "test: Rust tests" >&2
 cargo test --offline --all-features -- --test-threads 2
 echo "test: rclpy suite" >&2

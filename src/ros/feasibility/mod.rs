@@ -4,4 +4,7 @@
 pub mod image;
 pub mod node;
 pub mod params;
+pub mod persistence;
+pub mod restore;
 pub mod state;
+pub mod writer;
