@@ -22,6 +22,11 @@ HERE = pathlib.Path(__file__).resolve().parent
 DOMAIN = 91
 SPDP_PORT = 7400 + 250 * DOMAIN  # the RTPS discovery multicast port of the domain
 
+def node_command():
+    # No durable state: these nodes only have to exist.
+    return [binary("feasibility_node"), "--ros-args", "-p", "persist:=false"]
+
+
 IDLE_RCLPY = "import rclpy\nrclpy.init()\nnode = rclpy.create_node('reference')\nrclpy.spin(node)\n"
 
 
@@ -42,7 +47,7 @@ def probe(command, ros_env, discovery_range, seconds=3.0):
 
 @pytest.mark.parametrize("who", ["feasibility_node", "rclpy"])
 def test_localhost_range_keeps_dds_on_loopback(ros_env, who):
-    command = [binary("feasibility_node")] if who == "feasibility_node" else [sys.executable, "-c", IDLE_RCLPY]
+    command = node_command() if who == "feasibility_node" else [sys.executable, "-c", IDLE_RCLPY]
     local = probe(command, ros_env, "LOCALHOST")
     subnet = probe(command, ros_env, "SUBNET")
     print(f"{who}: LOCALHOST sent {local['packets']}, SUBNET sent {subnet['packets']}")
@@ -53,7 +58,7 @@ def test_localhost_range_keeps_dds_on_loopback(ros_env, who):
 
 
 def test_unset_range_means_subnet_and_localhost_only_means_localhost(ros_env):
-    node = [binary("feasibility_node")]
+    node = node_command()
     default = probe(node, dict(ros_env, ROS_LOCALHOST_ONLY="0"), None)
     legacy = probe(node, dict(ros_env, ROS_LOCALHOST_ONLY="1"), None)
     assert SPDP_PORT in default["ports"]["lan0"], default
@@ -84,7 +89,7 @@ LIST_NODES = textwrap.dedent(
 
 def test_domain_id_separates_graphs(ros_env, tmp_path):
     env = dict(ros_env, ROS_DOMAIN_ID=str(DOMAIN))
-    node = NodeProcess("feasibility_node", ["--ros-args", "-r", "__node:=domain_probe"], env, tmp_path)
+    node = NodeProcess("feasibility_node", ["--ros-args", "-r", "__node:=domain_probe", "-p", "persist:=false"], env, tmp_path)
     try:
         time.sleep(0.5)
 
