@@ -11,7 +11,6 @@
 
 use std::cell::Cell;
 use std::fs::File;
-use std::net::{IpAddr, Ipv4Addr};
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::rc::Rc;
@@ -29,10 +28,9 @@ use darling_grasp::ros::std_msgs::DiagnosticArray;
 use futures::StreamExt;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
-use ros2_client::{
-    Client, Context, Name, Node, NodeName, NodeOptions, Publisher, ServiceMapping,
-    dds::rustdds::DomainParticipantBuilder,
-};
+use ros2_client::{Client, Context, Name, Node, Publisher, ServiceMapping};
+
+mod common;
 
 const LEARNER: &str = env!("CARGO_BIN_EXE_feasibility_node");
 
@@ -209,23 +207,7 @@ struct TestNode {
 
 impl TestNode {
     fn new(domain: u16) -> TestNode {
-        let participant = DomainParticipantBuilder::new(domain)
-            .with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)])
-            .build()
-            .expect("participant");
-        let context = Context::from_domain_participant(participant).expect("context");
-        let mut node = context
-            .new_node(
-                NodeName::new("/", "durability_test").expect("name"),
-                NodeOptions::new()
-                    .enable_rosout(false)
-                    .start_parameter_services(false),
-            )
-            .expect("node");
-        let spinner = node.spinner().expect("spinner");
-        tokio::task::spawn_local(async move {
-            let _ = spinner.spin().await;
-        });
+        let (node, context) = common::spinning_node(domain, "durability_test");
         TestNode {
             node,
             _context: context,

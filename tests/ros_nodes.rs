@@ -8,16 +8,14 @@
 //! `scripts/ros_test.sh` runs them all in one namespace.
 
 use std::io::Write as _;
-use std::net::{IpAddr, Ipv4Addr};
 use std::process::{Child, Command, Output, Stdio};
 use std::time::{Duration, Instant};
 
 use darling_grasp::ros::msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
 use darling_grasp::ros::qos;
-use ros2_client::{
-    Client, Context, Name, Node, NodeName, NodeOptions, Publisher, ServiceMapping,
-    dds::rustdds::DomainParticipantBuilder,
-};
+use ros2_client::{Client, Context, Name, Node, Publisher, ServiceMapping};
+
+mod common;
 
 const LEARNER: &str = env!("CARGO_BIN_EXE_feasibility_node");
 const GRIPPER: &str = env!("CARGO_BIN_EXE_gripper_sim_node");
@@ -145,23 +143,7 @@ struct TestNode {
 
 impl TestNode {
     fn new(domain: u16) -> TestNode {
-        let participant = DomainParticipantBuilder::new(domain)
-            .with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)])
-            .build()
-            .expect("participant");
-        let context = Context::from_domain_participant(participant).expect("context");
-        let mut node = context
-            .new_node(
-                NodeName::new("/", "ros_nodes_test").expect("name"),
-                NodeOptions::new()
-                    .enable_rosout(false)
-                    .start_parameter_services(false),
-            )
-            .expect("node");
-        let spinner = node.spinner().expect("spinner");
-        tokio::task::spawn_local(async move {
-            let _ = spinner.spin().await;
-        });
+        let (node, context) = common::spinning_node(domain, "ros_nodes_test");
         TestNode {
             node,
             _context: context,
