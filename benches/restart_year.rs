@@ -65,7 +65,10 @@ type Result<T> = std::result::Result<T, Box<dyn Error>>;
 
 fn env_u64(name: &str, default: u64) -> Result<u64> {
     match std::env::var(name) {
-        Ok(v) => Ok(v.replace('_', "").parse().map_err(|e| format!("{name}={v}: {e}"))?),
+        Ok(v) => Ok(v
+            .replace('_', "")
+            .parse()
+            .map_err(|e| format!("{name}={v}: {e}"))?),
         Err(_) => Ok(default),
     }
 }
@@ -81,7 +84,10 @@ fn main() -> Result<()> {
             temp.path().to_owned()
         }
     };
-    println!("restart_year: {outcomes} outcomes, {reps} restarts, state in {}", dir.display());
+    println!(
+        "restart_year: {outcomes} outcomes, {reps} restarts, state in {}",
+        dir.display()
+    );
 
     let maps = fresh()?.maps_fingerprint();
     let reused = match StateDb::open_read_only(&dir, Some(&maps)) {
