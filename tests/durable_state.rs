@@ -5,7 +5,7 @@
 //! (ids, weights, locations), the trial-id windows, and the trees built over
 //! the restored stores. Damaged files must be refused or passed over.
 
-use darling_grasp::core::LearnerParams;
+use darling_grasp::core::{LearnerParams, LearnerValidParams, Variant};
 use darling_grasp::persist::{Entry, PersistError, StateDb};
 use darling_grasp::ros::feasibility::restore::{fresh, replay_journal, restore};
 use darling_grasp::ros::feasibility::state::FeasibilityState;
@@ -46,11 +46,41 @@ fn fingerprint(state: &FeasibilityState, seq: u64) -> (Vec<u8>, Vec<String>) {
     (state.snapshot(seq).encode(), trees)
 }
 
+/// The parameters a run starts with and changes to.
+struct Schedule {
+    first: LearnerValidParams,
+    /// Outcome index after which `second` is journaled.
+    change_at: u64,
+    second: LearnerValidParams,
+}
+
+impl Schedule {
+    /// The paper's rules throughout, τ and β changed half way.
+    fn paper(n: u64) -> Self {
+        Self {
+            first: LearnerParams::default().rebuild_every(20).check().unwrap(),
+            change_at: n / 2,
+            second: LearnerParams::default().tau(0.7).beta(0.02).check().unwrap(),
+        }
+    }
+}
+
 /// Drives a state like the node: admit, commit a batch, learn it; snapshot
-/// every `snapshot_every` entries; one parameter change half way.
+/// every `snapshot_every` entries; one parameter change on `schedule`.
 fn run(db: &mut StateDb, n: u64, batch: usize, snapshot_every: u64, seed: u64) -> (FeasibilityState, u64) {
+    run_with(db, n, batch, snapshot_every, seed, Schedule::paper(n))
+}
+
+fn run_with(
+    db: &mut StateDb,
+    n: u64,
+    batch: usize,
+    snapshot_every: u64,
+    seed: u64,
+    schedule: Schedule,
+) -> (FeasibilityState, u64) {
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let params = LearnerParams::default().rebuild_every(20).check().unwrap();
+    let params = schedule.first;
     let mut live = FeasibilityState::new(params.clone()).unwrap();
     let mut seq = 0;
     let mut last_snapshot = 0;
@@ -65,10 +95,9 @@ fn run(db: &mut StateDb, n: u64, batch: usize, snapshot_every: u64, seed: u64) -
             seq += 1;
             pending.push((seq, Entry::Outcome(rec)));
         }
-        if i == n / 2 {
+        if i == schedule.change_at {
             seq += 1;
-            let p = LearnerParams::default().tau(0.7).beta(0.02).check().unwrap();
-            pending.push((seq, Entry::Params(p)));
+            pending.push((seq, Entry::Params(schedule.second.clone())));
         }
         if pending.len() >= batch {
             db.append(&pending).unwrap();
@@ -123,6 +152,120 @@ fn restore_equals_replay_and_the_live_state_bit_for_bit() {
     let mut rng = ChaCha8Rng::seed_from_u64(7);
     let first = outcome(&mut rng, 0);
     assert_eq!(again.admit(&first).unwrap_err().kind(), "duplicate");
+}
+
+/// Restores after `run_with(schedule)` and checks it against the full replay
+/// and the live state; returns the restore's snapshot entry.
+fn restore_equals_replay(schedule: Schedule, n: u64, seed: u64) -> u64 {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = fresh().unwrap().maps_fingerprint();
+    let mut db = StateDb::open(dir.path(), &maps).unwrap();
+    let (mut live, seq) = run_with(&mut db, n, 37, 1000, seed, schedule);
+    drop(db);
+    let db = StateDb::open(dir.path(), &maps).unwrap();
+    let restored = restore(&db).unwrap();
+    let snapshot_seq = restored.snapshot_seq.expect("a snapshot was used");
+    assert!(restored.replayed > 0 && restored.skipped.is_empty());
+    let (reference, _) = replay_journal(&db).unwrap();
+    live.rebuild_all_now();
+    // The stores slot by slot, compared without the snapshot codec first
+    // (a short message when they differ), then everything as above.
+    for (r, w) in restored.state.maps().maps().iter().zip(reference.maps().maps()) {
+        let (r_parts, w_parts) = (r.learner().store().to_parts(), w.learner().store().to_parts());
+        assert!(
+            r_parts == w_parts,
+            "map {}/{}: the restored store ({} exemplars, next id {}) differs from the replay's ({}, {})",
+            w.orientation(),
+            w.approach(),
+            r.learner().len(),
+            r_parts.next_id,
+            w.learner().len(),
+            w_parts.next_id
+        );
+    }
+    let want = fingerprint(&reference, seq);
+    assert!(
+        fingerprint(&restored.state, seq) == want,
+        "restored differs from the replay"
+    );
+    assert!(
+        fingerprint(&live, seq) == want,
+        "the live state differs from the replay"
+    );
+    snapshot_seq
+}
+
+#[test]
+fn with_the_improved_variant_restore_equals_replay_bit_for_bit() {
+    // Regression: the snapshot lacked the exemplars recently reached by
+    // forgetting, so a restored improved store chose other neighbourhood
+    // sizes than the replay and the stores drifted apart.
+    let improved = |beta: f64, tau_c: f64| {
+        LearnerParams::default()
+            .rebuild_every(20)
+            .beta(beta)
+            .tau_contradicted(tau_c)
+            .variant(Variant::Improved)
+            .check()
+            .unwrap()
+    };
+    restore_equals_replay(
+        Schedule {
+            first: improved(0.01, 0.5),
+            change_at: 3000,
+            second: improved(0.02, 0.3),
+        },
+        6000,
+        11,
+    );
+}
+
+#[test]
+fn a_switch_to_improved_after_the_snapshot_continues_exactly() {
+    // The recently-reached state is kept under the paper's rules too, and
+    // the improved rules read it from the first outcome after the switch:
+    // a snapshot taken under `paper` must carry it.
+    let n = 6000;
+    let snapshot_seq = restore_equals_replay(
+        Schedule {
+            first: LearnerParams::default().rebuild_every(20).check().unwrap(),
+            change_at: n - 150,
+            second: LearnerParams::default()
+                .rebuild_every(20)
+                .variant(Variant::Improved)
+                .check()
+                .unwrap(),
+        },
+        n,
+        5,
+    );
+    assert!(
+        snapshot_seq < n - 150,
+        "the snapshot predates the switch: {snapshot_seq}"
+    );
+}
+
+#[test]
+fn a_snapshot_of_the_previous_format_is_passed_over_for_the_journal() {
+    let dir = tempfile::tempdir().unwrap();
+    let maps = fresh().unwrap().maps_fingerprint();
+    let mut db = StateDb::open(dir.path(), &maps).unwrap();
+    let (_, seq) = run(&mut db, 2000, 50, 500, 9);
+    drop(db);
+    let conn = rusqlite::Connection::open(dir.path().join("state.sqlite3")).unwrap();
+    conn.execute("UPDATE snapshots SET version = 1", []).unwrap();
+    drop(conn);
+    let db = StateDb::open(dir.path(), &maps).unwrap();
+    let restored = restore(&db).unwrap();
+    assert_eq!(restored.skipped.len(), 2, "{:?}", restored.skipped);
+    assert!(
+        restored.skipped[0].contains("format version 1 is from an older program"),
+        "{:?}",
+        restored.skipped
+    );
+    assert_eq!((restored.snapshot_seq, restored.replayed), (None, seq));
+    let (reference, _) = replay_journal(&db).unwrap();
+    assert!(fingerprint(&restored.state, seq) == fingerprint(&reference, seq));
 }
 
 #[test]

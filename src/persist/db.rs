@@ -344,9 +344,7 @@ impl StateDb {
         for row in rows {
             let (seq, version, body, crc) = row.map_err(self.err("cannot read a snapshot"))?;
             let snapshot = if version != i64::from(SNAPSHOT_VERSION) {
-                Err(format!(
-                    "format version {version}, this program reads {SNAPSHOT_VERSION}"
-                ))
+                Err(super::snapshot::unreadable_version(version))
             } else if i64::from(crc32fast::hash(&body)) != crc {
                 Err("checksum mismatch".into())
             } else {

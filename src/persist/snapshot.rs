@@ -7,7 +7,26 @@ use crate::core::LearnerValidParams;
 use crate::core::forgetting::StoreParts;
 
 /// Format version of [`Snapshot::encode`]; bumped on any layout change.
-pub const SNAPSHOT_VERSION: u32 = 1;
+///
+/// Version 2 added each store's recently-reached state (the improved
+/// variant's neighbourhood count). Version 1 snapshots are not read: a
+/// store restored without that state continues differently from the
+/// journal under `variant = improved`, so the journal (after an older
+/// version-2 snapshot, or from the start) is replayed instead, once, and
+/// the next snapshot is written in this version.
+pub const SNAPSHOT_VERSION: u32 = 2;
+
+/// Why a snapshot of another format version is passed over.
+pub fn unreadable_version(version: i64) -> String {
+    if version < i64::from(SNAPSHOT_VERSION) {
+        format!(
+            "format version {version} is from an older program (this one reads {SNAPSHOT_VERSION}: \
+             version 1 lacks the recently-reached exemplars of the improved variant)"
+        )
+    } else {
+        format!("format version {version} is from a newer program, this one reads {SNAPSHOT_VERSION}")
+    }
+}
 const MAGIC: &[u8; 8] = b"DGSNAP\r\n";
 
 /// One selection map's store.
@@ -89,9 +108,7 @@ impl Snapshot {
         }
         let version = d.u32()?;
         if version != SNAPSHOT_VERSION {
-            return Err(format!(
-                "snapshot format version {version}, this program reads {SNAPSHOT_VERSION}"
-            ));
+            return Err(unreadable_version(i64::from(version)));
         }
         let seq = d.u64()?;
         let params = parse_params(&d.str()?)?;
@@ -134,12 +151,15 @@ impl Snapshot {
 fn encode_store(e: &mut Encoder, s: &StoreParts) {
     e.len(s.dims);
     e.u64(s.next_id);
+    e.u64(s.clock);
     e.len(s.alive.len());
     for slot in 0..s.alive.len() {
         e.u8(u8::from(s.alive[slot]));
         e.u8(u8::from(s.successes[slot]));
         e.u64(s.ids[slot]);
         e.f64(s.weights[slot]);
+        // u64::MAX for "not recently reached"; no clock gets there.
+        e.u64(s.reached.get(slot).copied().flatten().unwrap_or(u64::MAX));
         for &v in &s.locations[slot * s.dims..(slot + 1) * s.dims] {
             e.f64(v);
         }
@@ -153,7 +173,8 @@ fn encode_store(e: &mut Encoder, s: &StoreParts) {
 fn decode_store(d: &mut Decoder<'_>) -> Result<StoreParts, String> {
     let dims = d.len(8)?;
     let next_id = d.u64()?;
-    let n = d.len(18 + 8 * dims)?;
+    let clock = d.u64()?;
+    let n = d.len(26 + 8 * dims)?;
     let mut s = StoreParts {
         dims,
         locations: Vec::with_capacity(n * dims),
@@ -163,12 +184,15 @@ fn decode_store(d: &mut Decoder<'_>) -> Result<StoreParts, String> {
         alive: Vec::with_capacity(n),
         free: Vec::new(),
         next_id,
+        clock,
+        reached: Vec::with_capacity(n),
     };
     for _ in 0..n {
         s.alive.push(d.bool()?);
         s.successes.push(d.bool()?);
         s.ids.push(d.u64()?);
         s.weights.push(d.f64()?);
+        s.reached.push(Some(d.u64()?).filter(|&t| t != u64::MAX));
         for _ in 0..dims {
             s.locations.push(d.f64()?);
         }

@@ -3,6 +3,7 @@
 //! of [`ExemplarStore::iter`] and hence the same training sets and trees.
 
 use super::ExemplarStore;
+use super::recently_reached::RecentlyReached;
 use crate::core::exemplar::check_point;
 use crate::core::neighbours::NeighbourIndex;
 
@@ -29,11 +30,20 @@ pub struct StoreParts {
     pub free: Vec<u32>,
     /// Id the next exemplar gets.
     pub next_id: u64,
+    /// Observations the store has seen: the clock of `reached`.
+    pub clock: u64,
+    /// Per slot, the observation (on `clock`) that last reached it — decayed
+    /// it or stored it — while it still counts as recently reached; `None`
+    /// otherwise. The improved variant's neighbourhood size counts these
+    /// slots; they are kept under the paper's rules too, so a switch of
+    /// variant continues exactly.
+    pub reached: Vec<Option<u64>>,
 }
 
 impl ExemplarStore {
     /// The store's slot layout (see [`StoreParts`]).
     pub fn to_parts(&self) -> StoreParts {
+        let (clock, reached) = self.recent.to_parts(self.alive.len());
         StoreParts {
             dims: self.dims,
             locations: self.locations.clone(),
@@ -43,6 +53,8 @@ impl ExemplarStore {
             alive: self.alive.clone(),
             free: self.free.clone(),
             next_id: self.next_id,
+            clock,
+            reached,
         }
     }
 
@@ -60,6 +72,8 @@ impl ExemplarStore {
             alive,
             free,
             next_id,
+            clock,
+            reached,
         } = parts;
         let mut store = ExemplarStore::new(dims);
         store.locations = locations;
@@ -69,6 +83,7 @@ impl ExemplarStore {
         store.alive = alive;
         store.free = free;
         store.next_id = next_id;
+        store.recent = RecentlyReached::from_parts(clock, &reached);
         let live: Vec<u32> = (0..store.alive.len() as u32)
             .filter(|&s| store.alive[s as usize])
             .collect();
@@ -127,5 +142,77 @@ fn check_parts(p: &StoreParts) -> Result<(), String> {
     if is_free.iter().zip(&p.alive).any(|(f, a)| !f && !a) {
         return Err("a dead slot is missing from the free list".into());
     }
+    if p.reached.len() != n {
+        return Err(format!(
+            "{} recently-reached entries for {n} slots",
+            p.reached.len()
+        ));
+    }
+    // Only stored exemplars are reached (a deletion clears the mark), and
+    // never after the clock; `u64::MAX` would read as "never reached".
+    for (s, t) in p.reached.iter().enumerate() {
+        if let Some(t) = *t
+            && (!p.alive[s] || t > p.clock || t == u64::MAX)
+        {
+            return Err(format!(
+                "slot {s}: reached at observation {t}, but it is dead or that is after the clock {}",
+                p.clock
+            ));
+        }
+    }
     Ok(())
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::core::params::{LearnerParams, Variant};
+
+    #[test]
+    fn parts_round_trip_and_a_bad_recently_reached_entry_is_refused() {
+        // A wide neighbourhood: one observation deletes several exemplars,
+        // so dead slots remain.
+        let params = LearnerParams::default()
+            .beta(0.3)
+            .variant(Variant::Improved)
+            .check()
+            .unwrap();
+        let mut store = ExemplarStore::new(1);
+        let mut observed: u32 = 0;
+        // Until some slot is dead at the end of an observation (a deletion
+        // whose slot the new exemplar did not take).
+        while observed < 1000 && store.to_parts().alive.iter().all(|&a| a) || observed < 40 {
+            let x = f64::from(observed % 7) + f64::from(observed % 5) * 0.1;
+            store.observe(&[x], observed.is_multiple_of(3), &params).unwrap();
+            observed += 1;
+        }
+        let parts = store.to_parts();
+        assert_eq!(parts.clock, u64::from(observed));
+        assert!(parts.reached.iter().any(Option::is_some));
+        assert_eq!(
+            ExemplarStore::from_parts(parts.clone()).unwrap().to_parts(),
+            parts
+        );
+        let dead = parts.alive.iter().position(|a| !a).expect("a deleted slot");
+        for (what, bad) in [
+            ("dead slot", {
+                let mut p = parts.clone();
+                p.reached[dead] = Some(1);
+                p
+            }),
+            ("after the clock", {
+                let mut p = parts.clone();
+                let live = p.alive.iter().position(|&a| a).unwrap();
+                p.reached[live] = Some(41);
+                p
+            }),
+            ("wrong length", {
+                let mut p = parts.clone();
+                p.reached.push(None);
+                p
+            }),
+        ] {
+            assert!(ExemplarStore::from_parts(bad).is_err(), "{what}");
+        }
+    }
 }

@@ -67,6 +67,39 @@ impl RecentlyReached {
         }
     }
 
+    /// The clock (observations started) and, per slot of a store with
+    /// `slots` slots, the observation that last reached it, if that is
+    /// still counted: everything that decides this state's future (see
+    /// [`Self::from_parts`]).
+    pub(crate) fn to_parts(&self, slots: usize) -> (u64, Vec<Option<u64>>) {
+        let reached = (0..slots)
+            .map(|s| self.last.get(s).copied().filter(|&t| t != NEVER))
+            .collect();
+        (self.now, reached)
+    }
+
+    /// The state [`Self::to_parts`] describes. The queue of reaches is
+    /// rebuilt in time order from the counted slots only: an entry whose
+    /// slot was reached again later, or deleted, never changes anything
+    /// when it expires, and reaches of one time expire together, so their
+    /// order does not matter. The caller checks `reached` (see
+    /// `forgetting::parts`): every time at most `now`, and below `NEVER`.
+    pub(crate) fn from_parts(now: u64, reached: &[Option<u64>]) -> Self {
+        let last: Vec<u64> = reached.iter().map(|t| t.unwrap_or(NEVER)).collect();
+        let mut events: Vec<(u64, u32)> = reached
+            .iter()
+            .enumerate()
+            .filter_map(|(slot, t)| t.map(|t| (t, slot as u32)))
+            .collect();
+        events.sort_unstable();
+        Self {
+            count: events.len(),
+            events: events.into(),
+            last,
+            now,
+        }
+    }
+
     /// Records that `slot` was deleted.
     pub(crate) fn remove(&mut self, slot: u32) {
         let s = slot as usize;
@@ -99,6 +132,37 @@ mod tests {
         r.advance(2);
         r.advance(2);
         assert_eq!(r.count(), 0);
+    }
+
+    #[test]
+    fn a_state_rebuilt_from_its_parts_continues_alike() {
+        let mut a = RecentlyReached::default();
+        let script: [&[u32]; 6] = [&[0, 1], &[2], &[1, 3], &[0], &[4, 2], &[3]];
+        for slots in script {
+            a.advance(3);
+            for &s in slots {
+                a.reach(s);
+            }
+        }
+        a.remove(4);
+        let (now, reached) = a.to_parts(6);
+        assert_eq!(now, 6);
+        assert_eq!(reached, vec![Some(4), None, Some(5), Some(6), None, None]);
+        let mut b = RecentlyReached::from_parts(now, &reached);
+        assert_eq!(b.count(), a.count());
+        for step in 0..5 {
+            a.advance(3);
+            b.advance(3);
+            if step == 1 {
+                a.reach(5);
+                b.reach(5);
+            }
+            assert_eq!(
+                (b.count(), b.to_parts(6)),
+                (a.count(), a.to_parts(6)),
+                "step {step}"
+            );
+        }
     }
 
     #[test]
