@@ -5,6 +5,8 @@
 //! (ids, weights, locations), the trial-id windows, and the trees built over
 //! the restored stores. Damaged files must be refused or passed over.
 
+use std::num::NonZeroUsize;
+
 use darling_grasp::core::{LearnerParams, LearnerValidParams, Variant};
 use darling_grasp::persist::{Entry, PersistError, StateDb};
 use darling_grasp::ros::feasibility::restore::{fresh, replay_journal, restore};
@@ -52,6 +54,11 @@ struct Schedule {
     /// Outcome index after which `second` is journaled.
     change_at: u64,
     second: LearnerValidParams,
+    /// The state's `max_sources`, when not the default.
+    max_sources: Option<NonZeroUsize>,
+    /// Every this many outcomes (0: never) one comes from a source name
+    /// never used before, as from a publisher that invents one per message.
+    new_source_every: u64,
 }
 
 impl Schedule {
@@ -61,6 +68,8 @@ impl Schedule {
             first: LearnerParams::default().rebuild_every(20).check().unwrap(),
             change_at: n / 2,
             second: LearnerParams::default().tau(0.7).beta(0.02).check().unwrap(),
+            max_sources: None,
+            new_source_every: 0,
         }
     }
 }
@@ -82,6 +91,9 @@ fn run_with(
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
     let params = schedule.first;
     let mut live = FeasibilityState::new(params.clone()).unwrap();
+    if let Some(limit) = schedule.max_sources {
+        live.set_max_sources(limit);
+    }
     let mut seq = 0;
     let mut last_snapshot = 0;
     let mut pending = vec![(1, Entry::Params(params))];
@@ -90,6 +102,9 @@ fn run_with(
         let mut o = outcome(&mut rng, i);
         if i % 97 == 5 {
             o.trial_id = o.trial_id.saturating_sub(1); // a duplicate delivery
+        }
+        if schedule.new_source_every > 0 && i % schedule.new_source_every == 0 {
+            o.source = format!("once-{i}");
         }
         if let Ok(rec) = live.admit(&o) {
             seq += 1;
@@ -214,6 +229,8 @@ fn with_the_improved_variant_restore_equals_replay_bit_for_bit() {
             first: improved(0.01, 0.5),
             change_at: 3000,
             second: improved(0.02, 0.3),
+            max_sources: None,
+            new_source_every: 0,
         },
         6000,
         11,
@@ -235,6 +252,8 @@ fn a_switch_to_improved_after_the_snapshot_continues_exactly() {
                 .variant(Variant::Improved)
                 .check()
                 .unwrap(),
+            max_sources: None,
+            new_source_every: 0,
         },
         n,
         5,
@@ -243,6 +262,70 @@ fn a_switch_to_improved_after_the_snapshot_continues_exactly() {
         snapshot_seq < n - 150,
         "the snapshot predates the switch: {snapshot_seq}"
     );
+}
+
+#[test]
+fn the_source_limit_refuses_new_sources_and_restore_still_equals_replay() {
+    let limit = NonZeroUsize::new(8).unwrap();
+    let n = 6000;
+    let dir = tempfile::tempdir().unwrap();
+    let maps = fresh().unwrap().maps_fingerprint();
+    let mut db = StateDb::open(dir.path(), &maps).unwrap();
+    let schedule = Schedule {
+        max_sources: Some(limit),
+        new_source_every: 10,
+        ..Schedule::paper(n)
+    };
+    let (mut live, seq) = run_with(&mut db, n, 37, 1000, 13, schedule);
+    // robot0..2 and the first five invented names; the other 595 refused.
+    assert_eq!(live.sources_tracked(), 8);
+    assert_eq!(live.counters.rejected.get("too_many_sources"), Some(&595));
+    drop(db);
+    let db = StateDb::open(dir.path(), &maps).unwrap();
+    let restored = restore(&db).unwrap();
+    assert!(restored.snapshot_seq.is_some() && restored.skipped.is_empty());
+    let (reference, _) = replay_journal(&db).unwrap();
+    live.rebuild_all_now();
+    let want = fingerprint(&reference, seq);
+    assert!(
+        fingerprint(&restored.state, seq) == want,
+        "restored differs from the replay"
+    );
+    assert!(
+        fingerprint(&live, seq) == want,
+        "the live state differs from the replay"
+    );
+    // After the restart (the node sets the limit again) the same holds.
+    let mut again = restored.state;
+    again.set_max_sources(limit);
+    assert_eq!(again.sources_tracked(), 8);
+    let mut rng = ChaCha8Rng::seed_from_u64(1);
+    let new = GraspOutcome {
+        source: "yet-another".into(),
+        ..outcome(&mut rng, 1)
+    };
+    assert_eq!(again.admit(&new).unwrap_err().kind(), "too_many_sources");
+    // Outcome 10 came from "once-10" with trial id 10 / 3.
+    let known = GraspOutcome {
+        source: "once-10".into(),
+        trial_id: 3,
+        ..new.clone()
+    };
+    assert_eq!(again.admit(&known).unwrap_err().kind(), "duplicate");
+    assert!(again.admit(&GraspOutcome { trial_id: 7, ..known }).is_ok());
+    // A limit lowered below the sources known keeps them all and refuses new ones.
+    again.set_max_sources(NonZeroUsize::new(2).unwrap());
+    assert_eq!(again.admit(&new).unwrap_err().kind(), "too_many_sources");
+    assert!(
+        again
+            .admit(&GraspOutcome {
+                source: "robot1".into(),
+                trial_id: 1 << 40,
+                ..new
+            })
+            .is_ok()
+    );
+    assert_eq!(again.sources_tracked(), 8);
 }
 
 #[test]

@@ -39,6 +39,7 @@ const NAMES: &[&str] = &[
     "map_topic_prefix",
     "map_image_size_m",
     "map_image_pixels",
+    "max_sources",
     "rate_hz",
     "p_flip",
     "jam_after_trials",

@@ -3,6 +3,7 @@
 
 use ros2_client::ParameterValue;
 
+use super::state::DEFAULT_MAX_SOURCES;
 use crate::core::params::{COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
 use crate::core::{LearnerParams, LearnerValidParams, Variant};
 use crate::ros::param_store::{ParamSpec, ParamStore, Range};
@@ -200,6 +201,18 @@ pub fn specs() -> Vec<ParamSpec> {
             default: ParameterValue::Integer(50_000),
         },
         ParamSpec {
+            name: "max_sources",
+            description: "Sources (the GraspOutcome source names) whose trial ids are kept for duplicate \
+                          detection; an outcome from a new source is refused once this many are known",
+            constraints: "set at start-up only",
+            read_only: true,
+            range: Range::Integer {
+                from: 1,
+                to: 1_000_000,
+            },
+            default: ParameterValue::Integer(DEFAULT_MAX_SOURCES.get() as i64),
+        },
+        ParamSpec {
             name: "map_image_size_m",
             description: "Extent of the selection-map images along each attribute axis, in meters",
             constraints: "set at start-up only",
@@ -219,6 +232,21 @@ pub fn specs() -> Vec<ParamSpec> {
             default: ParameterValue::Integer(160),
         },
     ]
+}
+
+/// `max_sources` as the state takes it. The store checked its range when
+/// it was set; this only changes its type.
+pub fn max_sources(store: &ParamStore) -> Result<std::num::NonZeroUsize, String> {
+    store
+        .i64("max_sources")
+        .and_then(|v| usize::try_from(v).ok())
+        .and_then(std::num::NonZeroUsize::new)
+        .ok_or_else(|| {
+            format!(
+                "max_sources must be at least 1, got {:?}",
+                store.get("max_sources")
+            )
+        })
 }
 
 /// Builds learning parameters from the store, with `changes` applied on top,

@@ -98,12 +98,14 @@ pub fn state_dir(store: &ParamStore, fqn: &str) -> Option<PathBuf> {
 /// as a change, so they apply from here on.
 pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyhow::Result<Opened> {
     let every = u64::try_from(store.i64("snapshot_every").unwrap_or(50_000)).unwrap_or(50_000);
+    let max_sources = super::params::max_sources(store).map_err(|e| anyhow!(e))?;
     let Some(dir) = state_dir(store, fqn) else {
         // No writer: the channel only ever reports that it is closed.
         let (_, done) = mpsc::unbounded_channel();
         log::info!("persist is false: the learned state lives in memory only");
-        let state =
+        let mut state =
             FeasibilityState::new(startup).map_err(|e| anyhow!("cannot build the selection maps: {e}"))?;
+        state.set_max_sources(max_sources);
         return Ok(Opened {
             state,
             durability: Durability {
@@ -120,7 +122,14 @@ pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyho
     let started = Instant::now();
     let fingerprint = super::restore::fresh()?.maps_fingerprint();
     let db = StateDb::open(&dir, &fingerprint).map_err(|e| anyhow!("cannot open the state: {e}"))?;
-    let restored = restore(&db).map_err(|e| anyhow!("cannot restore the state: {e}"))?;
+    let mut restored = restore(&db).map_err(|e| anyhow!("cannot restore the state: {e}"))?;
+    restored.state.set_max_sources(max_sources);
+    if restored.state.sources_tracked() >= max_sources.get() {
+        log::warn!(
+            "{} sources are tracked, max_sources is {max_sources}: outcomes from new sources are refused",
+            restored.state.sources_tracked()
+        );
+    }
     for s in &restored.skipped {
         log::warn!(
             "{}: passed over a damaged {s}; the journal replaces it",

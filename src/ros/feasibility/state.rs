@@ -3,6 +3,7 @@
 //! answers. The node feeds it messages; tests drive it directly.
 
 use std::collections::{BTreeMap, BTreeSet, HashMap};
+use std::num::NonZeroUsize;
 use std::time::Instant;
 
 use crate::core::{DarlingTree, LearnerValidParams, Prediction, SelectionMaps, TrainingSet};
@@ -75,6 +76,18 @@ pub enum Rejection {
         /// The repeated trial id.
         trial_id: u64,
     },
+    /// A source not seen before, while [`FeasibilityState::max_sources`]
+    /// sources are tracked already.
+    #[error(
+        "new source '{source_name}' refused: {limit} sources are tracked already (parameter \
+         max_sources), each with a window of trial ids for duplicate detection"
+    )]
+    TooManySources {
+        /// The new source (cut to 64 characters).
+        source_name: String,
+        /// The limit in force.
+        limit: usize,
+    },
 }
 
 impl Rejection {
@@ -90,6 +103,7 @@ impl Rejection {
             Rejection::UnknownOrientation { .. } => "unknown_orientation",
             Rejection::UnknownApproach { .. } => "unknown_approach",
             Rejection::Duplicate { .. } => "duplicate",
+            Rejection::TooManySources { .. } => "too_many_sources",
         }
     }
 }
@@ -162,6 +176,14 @@ impl TrialIds {
     }
 }
 
+/// Sources tracked for duplicate detection unless `max_sources` says otherwise.
+///
+/// A fleet feeding one learner has a handful to a few dozen robots and
+/// simulators; 256 leaves room for renamed and replaced ones over years.
+/// It bounds the windows to 256 × 100,000 ids (the window per source) even against a
+/// publisher that puts a new source name in every message.
+pub const DEFAULT_MAX_SOURCES: NonZeroUsize = NonZeroUsize::new(256).expect("not zero");
+
 /// A tree to build off the node's thread.
 #[derive(Debug)]
 pub struct RebuildJob {
@@ -215,6 +237,9 @@ pub struct FeasibilityState {
     maps: SelectionMaps,
     status: Vec<MapStatus>,
     trial_ids: HashMap<String, TrialIds>,
+    /// New sources are refused once this many are tracked; see
+    /// [`Self::set_max_sources`].
+    max_sources: NonZeroUsize,
     params: LearnerValidParams,
     /// Counters for /diagnostics.
     pub counters: Counters,
@@ -230,9 +255,31 @@ impl FeasibilityState {
             maps,
             status,
             trial_ids: HashMap::new(),
+            max_sources: DEFAULT_MAX_SOURCES,
             params,
             counters: Counters::default(),
         })
+    }
+
+    /// Limits the sources whose trial ids are tracked. A source not seen
+    /// before is refused ([`Rejection::TooManySources`]) once `limit` are
+    /// tracked; sources already tracked are never dropped, so their
+    /// duplicates stay duplicates (a re-sent history is never learned
+    /// twice). Refused outcomes are not journaled, so the limit never
+    /// changes what a restore must rebuild, and a journal holding more
+    /// sources (the limit was lowered) still replays.
+    pub fn set_max_sources(&mut self, limit: NonZeroUsize) {
+        self.max_sources = limit;
+    }
+
+    /// The limit of [`Self::set_max_sources`].
+    pub fn max_sources(&self) -> NonZeroUsize {
+        self.max_sources
+    }
+
+    /// Sources whose trial ids are tracked (committed or reserved).
+    pub fn sources_tracked(&self) -> usize {
+        self.trial_ids.len()
     }
 
     /// The selection maps.
@@ -298,6 +345,12 @@ impl FeasibilityState {
         }
         let extents = check_extents(&outcome.object_extents)?;
         self.map_index(&outcome.orientation, &outcome.approach)?;
+        if !self.trial_ids.contains_key(&outcome.source) && self.trial_ids.len() >= self.max_sources.get() {
+            return Err(Rejection::TooManySources {
+                source_name: echo(&outcome.source),
+                limit: self.max_sources.get(),
+            });
+        }
         let ids = self.trial_ids.entry(outcome.source.clone()).or_default();
         if !ids.insert(outcome.trial_id) {
             return Err(Rejection::Duplicate {
@@ -562,6 +615,44 @@ mod tests {
         );
         assert_eq!(s.counters.accepted, 1);
         assert_eq!(s.counters.rejected_total(), 8);
+    }
+
+    #[test]
+    fn new_sources_beyond_the_limit_are_refused_and_known_ones_keep_working() {
+        let mut s = state(100);
+        s.set_max_sources(NonZeroUsize::new(3).unwrap());
+        let from = |source: &str, id: u64| GraspOutcome {
+            source: source.into(),
+            ..outcome(id, vec![0.01, 0.02, 0.03], true)
+        };
+        for name in ["a", "b", "c"] {
+            s.ingest(&from(name, 1)).unwrap();
+        }
+        let err = s.ingest(&from("d", 1)).unwrap_err();
+        assert_eq!(err.kind(), "too_many_sources");
+        assert!(
+            err.to_string().contains("'d'") && err.to_string().contains("max_sources"),
+            "{err}"
+        );
+        // A malformed outcome from a new source gets its own reason first.
+        assert_eq!(
+            s.ingest(&GraspOutcome {
+                object_extents: vec![0.01],
+                ..from("e", 1)
+            })
+            .unwrap_err()
+            .kind(),
+            "wrong_length"
+        );
+        // Known sources learn and keep their duplicates.
+        s.ingest(&from("a", 2)).unwrap();
+        assert_eq!(s.ingest(&from("b", 1)).unwrap_err().kind(), "duplicate");
+        assert_eq!(s.sources_tracked(), 3);
+        assert_eq!(s.counters.accepted, 4);
+        assert_eq!(s.counters.rejected.get("too_many_sources"), Some(&1));
+        // A huge new name is echoed cut short.
+        let err = s.ingest(&from(&"n".repeat(1 << 16), 1)).unwrap_err();
+        assert!(err.to_string().len() < 300, "{err}");
     }
 
     #[test]
