@@ -19,10 +19,11 @@
 //!    state (a restore builds them over the restored stores).
 //! 2. Times the node's restart path several times: from opening the database
 //!    (`StateDb::open`, as `persistence::open` does) to `restore` returning
-//!    the state with every map's tree built. The database stays in the page
-//!    cache between repetitions (a warm restart, as after a crash or a
-//!    restart of the process; a cold boot also reads the snapshot and the
-//!    journal suffix from disk).
+//!    the state with every map's tree built: first with the database in the
+//!    page cache (a restart of the process after a crash), then as many
+//!    times with the database file's pages dropped from the cache before
+//!    each (as after a reboot: the snapshot and the journal suffix are read
+//!    from disk).
 //! 3. Times `replay_journal` (every entry from the first, trees built at the
 //!    end) once over the same database, and checks that both give the same
 //!    stores bit for bit.
@@ -107,34 +108,25 @@ fn main() -> Result<()> {
     }
     println!("database on disk: {}", disk_size(&dir)?);
 
-    let mut times = Vec::new();
-    let mut restored = None;
-    for rep in 0..reps {
-        let started = Instant::now();
-        // What `persistence::open` does before it spawns the writer.
-        let fingerprint = fresh()?.maps_fingerprint();
-        let db = StateDb::open(&dir, &fingerprint)?;
-        let r = restore(&db)?;
-        let t = started.elapsed().as_secs_f64();
-        println!(
-            "restart {}: {t:.3} s (snapshot at entry {}, {} entries replayed, {} outcomes, {} skipped)",
-            rep + 1,
-            r.snapshot_seq.map_or("none".to_owned(), |s| s.to_string()),
-            r.replayed,
-            r.state.counters.accepted,
-            r.skipped.len()
-        );
-        if !r.skipped.is_empty() {
-            return Err(format!("snapshots passed over: {:?}", r.skipped).into());
+    let (mut warm, restored, seq) = restarts(&dir, reps, false)?;
+    let (median, max) = median_max(&mut warm);
+    println!("restart, warm page cache (open + restore, trees built): median {median:.3} s, max {max:.3} s");
+    match restarts(&dir, reps, true) {
+        Ok((mut cold, ..)) => {
+            let (median, max) = median_max(&mut cold);
+            println!(
+                "restart, database file evicted from the page cache first: median {median:.3} s, max {max:.3} s"
+            );
         }
-        times.push(t);
-        restored = Some((r.state, r.seq));
+        Err(e) => println!("restart from a cold page cache: not measured ({e})"),
     }
-    let (restored, seq) = restored.expect("at least one restart");
-    times.sort_by(f64::total_cmp);
-    let median = times[times.len() / 2];
-    let max = times[times.len() - 1];
-    println!("restart (open + restore, trees built): median {median:.3} s, max {max:.3} s");
+    let stored: usize = restored.map_report().iter().map(|m| m.stored).sum();
+    println!(
+        "restored: {stored} exemplars in {} maps, {} sources; one snapshot is {} bytes",
+        restored.maps().maps().len(),
+        restored.sources_tracked(),
+        restored.snapshot(seq).encode().len()
+    );
 
     let started = Instant::now();
     let db = StateDb::open(&dir, &maps)?;
@@ -149,6 +141,60 @@ fn main() -> Result<()> {
     }
     println!("restored state equals the full replay: yes");
     Ok(())
+}
+
+/// Times `reps` restarts as the node does them: from opening the database to
+/// the restored state with its trees. With `cold`, the database file's pages
+/// are dropped from the page cache before each (`dd iflag=nocache count=0`,
+/// which asks the kernel to drop that file's cached pages only), as after a
+/// reboot. Returns the times and the last restored state.
+fn restarts(dir: &Path, reps: u64, cold: bool) -> Result<(Vec<f64>, FeasibilityState, u64)> {
+    let mut times = Vec::new();
+    let mut restored = None;
+    for rep in 0..reps {
+        if cold {
+            evict(&dir.join("state.sqlite3"))?;
+        }
+        let started = Instant::now();
+        // What `persistence::open` does before it spawns the writer.
+        let fingerprint = fresh()?.maps_fingerprint();
+        let db = StateDb::open(dir, &fingerprint)?;
+        let r = restore(&db)?;
+        let t = started.elapsed().as_secs_f64();
+        println!(
+            "restart {}{}: {t:.3} s (snapshot at entry {}, {} entries replayed, {} outcomes, {} skipped)",
+            rep + 1,
+            if cold { " (cold)" } else { "" },
+            r.snapshot_seq.map_or("none".to_owned(), |s| s.to_string()),
+            r.replayed,
+            r.state.counters.accepted,
+            r.skipped.len()
+        );
+        if !r.skipped.is_empty() {
+            return Err(format!("snapshots passed over: {:?}", r.skipped).into());
+        }
+        times.push(t);
+        restored = Some((r.state, r.seq));
+    }
+    let (state, seq) = restored.ok_or("no restart")?;
+    Ok((times, state, seq))
+}
+
+/// Drops `file`'s pages from the page cache (nothing else's).
+fn evict(file: &Path) -> Result<()> {
+    let status = std::process::Command::new("dd")
+        .arg(format!("if={}", file.display()))
+        .args(["iflag=nocache", "count=0", "status=none"])
+        .status()?;
+    if !status.success() {
+        return Err(format!("dd iflag=nocache failed: {status}").into());
+    }
+    Ok(())
+}
+
+fn median_max(times: &mut [f64]) -> (f64, f64) {
+    times.sort_by(f64::total_cmp);
+    (times[times.len() / 2], times[times.len() - 1])
 }
 
 /// Journals `outcomes` trials of the simulated gripper like the node would,
