@@ -333,4 +333,18 @@ mod tests {
             "tau_contradicted must be in (0, 1], got 0"
         );
     }
+
+    #[test]
+    fn max_sources_defaults_to_the_state_limit_and_refuses_zero_at_start_up() {
+        assert_eq!(
+            max_sources(&ParamStore::new(specs())).unwrap(),
+            DEFAULT_MAX_SOURCES
+        );
+        let set = |v: i64| {
+            ParamStore::with_overrides(specs(), &[("max_sources".into(), ParameterValue::Integer(v))])
+        };
+        assert_eq!(max_sources(&set(3).unwrap()).unwrap().get(), 3);
+        let err = set(0).expect_err("0 is out of range");
+        assert!(err.contains("max_sources"), "{err}");
+    }
 }
