@@ -68,7 +68,9 @@ fn isolated(test: &str) -> bool {
             "ip link set lo up && ip link set lo multicast on && exec \"$0\" \"$@\"",
         ])
         .arg(&exe)
-        .args(["--exact", test, "--nocapture", "--test-threads", "1"])
+        // --include-ignored: an ignored test run with --ignored must run in
+        // the child too, not pass there unrun.
+        .args(["--exact", test, "--include-ignored", "--nocapture", "--test-threads", "1"])
         .env(ISOLATED, "1")
         .output()
         .unwrap_or_else(|e| {
@@ -406,6 +408,9 @@ fn kill_9_under_load_restores_exactly_and_loses_nothing() {
         let mut t = TestNode::new(95);
         let publisher = t.publisher();
         let client = t.client();
+        // A second client that stays idle through every restart, for the
+        // final check of the answers.
+        let probe = t.client();
         t.follow_diagnostics(Rc::clone(&seen));
         let node = Rc::new(t.node);
         spawn_publisher(publisher, Rc::clone(&node), Rc::clone(&seen), "robot_a", seed);
@@ -436,7 +441,7 @@ fn kill_9_under_load_restores_exactly_and_loses_nothing() {
                 until(
                     "every sent outcome acknowledged",
                     Duration::from_secs(60),
-                    log,
+                    || format!("{} acknowledged of {} sent\n{}", seen.acked.get(), seen.sent.get(), log()),
                     || seen.acked.get() == seen.sent.get(),
                 )
                 .await;
@@ -483,12 +488,7 @@ fn kill_9_under_load_restores_exactly_and_loses_nothing() {
             || seen.answer_at.get().is_some_and(|t| t > started),
         )
         .await;
-        let probe = {
-            let mut t2 = TestNode::new(95);
-            let c = t2.client();
-            (t2, c)
-        };
-        tokio::time::timeout(Duration::from_secs(20), probe.1.wait_for_service(&probe.0.node))
+        tokio::time::timeout(Duration::from_secs(20), probe.wait_for_service(&node))
             .await
             .expect("service");
         let mut expected = restored;
@@ -501,7 +501,7 @@ fn kill_9_under_load_restores_exactly_and_loses_nothing() {
             };
             let got = loop {
                 if let Ok(Ok(r)) =
-                    tokio::time::timeout(Duration::from_secs(2), probe.1.async_call_service(req.clone()))
+                    tokio::time::timeout(Duration::from_secs(2), probe.async_call_service(req.clone()))
                         .await
                 {
                     break r;
