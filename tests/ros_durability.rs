@@ -70,7 +70,14 @@ fn isolated(test: &str) -> bool {
         .arg(&exe)
         // --include-ignored: an ignored test run with --ignored must run in
         // the child too, not pass there unrun.
-        .args(["--exact", test, "--include-ignored", "--nocapture", "--test-threads", "1"])
+        .args([
+            "--exact",
+            test,
+            "--include-ignored",
+            "--nocapture",
+            "--test-threads",
+            "1",
+        ])
         .env(ISOLATED, "1")
         .output()
         .unwrap_or_else(|e| {
@@ -441,7 +448,14 @@ fn kill_9_under_load_restores_exactly_and_loses_nothing() {
                 until(
                     "every sent outcome acknowledged",
                     Duration::from_secs(60),
-                    || format!("{} acknowledged of {} sent\n{}", seen.acked.get(), seen.sent.get(), log()),
+                    || {
+                        format!(
+                            "{} acknowledged of {} sent\n{}",
+                            seen.acked.get(),
+                            seen.sent.get(),
+                            log()
+                        )
+                    },
                     || seen.acked.get() == seen.sent.get(),
                 )
                 .await;
@@ -501,8 +515,7 @@ fn kill_9_under_load_restores_exactly_and_loses_nothing() {
             };
             let got = loop {
                 if let Ok(Ok(r)) =
-                    tokio::time::timeout(Duration::from_secs(2), probe.async_call_service(req.clone()))
-                        .await
+                    tokio::time::timeout(Duration::from_secs(2), probe.async_call_service(req.clone())).await
                 {
                     break r;
                 }

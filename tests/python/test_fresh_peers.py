@@ -17,12 +17,14 @@ import time
 import pytest
 
 from conftest import spin_until
+from rtps_capture import Capture
 from test_ros_graph import diagnostics_value
 
 HERE = pathlib.Path(__file__).resolve().parent
 FRESH_CALLS = 30
 ONE_SHOTS = 20
 FAST = 0.100  # seconds: what an rclpy server achieves on this machine
+RUSTDDS = "0112"  # vendor id at the start of the node's GUID prefix
 
 FRESH_CLIENT = textwrap.dedent(
     """
@@ -74,18 +76,29 @@ def summary(times):
 
 
 def test_fresh_clients_first_call_is_as_fast_as_an_rclpy_servers(learner, rclpy_server, ros_env):
-    """30 fresh clients against the node, 30 against rclpy, alternating."""
+    """30 fresh clients against the node, 30 against rclpy, alternating; and
+    the node's own part of each first call, taken on the wire."""
     ours, reference = [], []
-    for _ in range(FRESH_CALLS):
-        ours.append(first_call("/grasp_feasibility", ros_env))
-        reference.append(first_call(rclpy_server, ros_env))
+    wire = Capture().start()
+    try:
+        for _ in range(FRESH_CALLS):
+            ours.append(first_call("/grasp_feasibility", ros_env))
+            reference.append(first_call(rclpy_server, ros_env))
+    finally:
+        wire.stop()
+    node_part = wire.server_parts(RUSTDDS)
     print(f"first call, feasibility_node: {summary(ours)}")
     print(f"first call, rclpy server:     {summary(reference)}")
+    print(f"feasibility_node's part (request to response on the wire): {summary(node_part)}")
+    # Every first call's request and response were seen and paired.
+    assert len(node_part) == FRESH_CALLS, f"{len(node_part)} of {FRESH_CALLS} responses paired on the wire"
+    slow_node = [round(t, 3) for t in node_part if t >= FAST]
+    assert not slow_node, f"the node answered {len(slow_node)} first calls late: {slow_node}"
     slow = [round(t, 3) for t in ours if t >= FAST]
-    # The goal is 30 of 30 under 100 ms. About 1 call in 15 still takes
-    # ~125 ms: the response reaches the client only on a later repair (see
-    # docs/ROS.md). This bound catches any regression towards the old
-    # multi-second first calls without pretending the goal is met.
+    # About 1 first call in 30 still takes 100-350 ms at the client, against
+    # either server on the same transport: the response is on the wire in
+    # time and the client's DDS threads deliver it late (docs/ROS.md). This
+    # bound catches any regression towards the old multi-second first calls.
     assert max(ours) < 0.5, f"a first call took {max(ours):.3f} s: {sorted(ours)}"
     assert len(slow) <= FRESH_CALLS // 10, f"{len(slow)} of {FRESH_CALLS} first calls took >= {FAST} s: {slow}"
 

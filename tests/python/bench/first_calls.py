@@ -1,0 +1,52 @@
+"""Fresh clients' first calls, the node against an rclpy server on the same
+transport, with each call split into the server's part (on the wire) and the
+client's. Run through scripts/first_call_bench.sh (network namespace, node
+and rclpy server started there).
+
+    first_calls.py CALLS      # CALLS fresh clients per server, alternating
+"""
+
+import os
+import pathlib
+import statistics
+import subprocess
+import sys
+
+HERE = pathlib.Path(__file__).resolve().parent
+sys.path.insert(0, str(HERE.parent))
+from rtps_capture import Capture  # noqa: E402
+from test_fresh_peers import FRESH_CLIENT  # noqa: E402
+
+SLOW = 0.100
+
+
+def first_call(service):
+    out = subprocess.run([sys.executable, "-c", FRESH_CLIENT, service], env=os.environ, check=True,
+                         timeout=60, capture_output=True, text=True)
+    return float(out.stdout.strip().splitlines()[-1])
+
+
+def line(name, times):
+    times = sorted(times)
+    slow = [f"{t * 1000:.0f}" for t in times if t >= SLOW]
+    return (f"{name:<34} n={len(times):3}  median {statistics.median(times) * 1000:6.1f} ms  "
+            f"max {times[-1] * 1000:6.1f} ms  >= 100 ms: {len(slow)} {' '.join(slow)}")
+
+
+def main(calls):
+    ours, reference = [], []
+    wire = Capture().start()
+    try:
+        for _ in range(calls):
+            ours.append(first_call("/grasp_feasibility"))
+            reference.append(first_call("/bench/grasp_feasibility"))
+    finally:
+        wire.stop()
+    print(line("first call, feasibility_node", ours))
+    print(line("first call, rclpy server", reference))
+    print(line("server part on the wire, node", wire.server_parts("0112")))
+    print(line("server part on the wire, rclpy", wire.server_parts("010f")))
+
+
+if __name__ == "__main__":
+    main(int(sys.argv[1]))
