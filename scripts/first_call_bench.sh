@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # Fresh rclpy clients' first calls: feasibility_node against an rclpy server
-# of the same service, both over UDP on loopback, alternating, with each
-# call's server part taken from the packets on the wire. Root (unshare -n).
+# of the same service, alternating, with the node's part of each call taken
+# from the packets on the wire. Root (unshare -n).
 # Usage: scripts/first_call_bench.sh [CALLS per server, default 90]
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
@@ -16,9 +16,7 @@ fi
 export ROS_DOMAIN_ID=87 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 target/release/feasibility_node --ros-args --log-level warn -p persist:=false &
 node=$!
-# The reference on UDP as well (Fast DDS would otherwise use shared memory
-# between the two rclpy processes), so both answers travel the same way.
-FASTDDS_BUILTIN_TRANSPORTS=UDPv4 .venv/bin/python tests/python/bench/rclpy_server.py &
+.venv/bin/python tests/python/bench/rclpy_server.py &
 server=$!
 trap 'kill -INT $node $server 2>/dev/null; wait $node $server 2>/dev/null' EXIT
 sleep 1.5

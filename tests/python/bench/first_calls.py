@@ -1,7 +1,9 @@
-"""Fresh clients' first calls, the node against an rclpy server on the same
-transport, with each call split into the server's part (on the wire) and the
-client's. Run through scripts/first_call_bench.sh (network namespace, node
-and rclpy server started there).
+"""Fresh clients' first calls, the node against an rclpy server, with the
+node's part of each call (request to response, on the wire) beside them. The
+rclpy server's part cannot be taken: Fast DDS talks to other Fast DDS
+processes over shared memory, not loopback. Run through
+scripts/first_call_bench.sh (network namespace, node and rclpy server
+started there).
 
     first_calls.py CALLS      # CALLS fresh clients per server, alternating
 """
@@ -44,8 +46,7 @@ def main(calls):
         wire.stop()
     print(line("first call, feasibility_node", ours))
     print(line("first call, rclpy server", reference))
-    print(line("server part on the wire, node", wire.server_parts("0112")))
-    print(line("server part on the wire, rclpy", wire.server_parts("010f")))
+    print(line("node's part, on the wire", wire.server_parts("0112")))
 
 
 if __name__ == "__main__":
