@@ -282,8 +282,11 @@ impl TestNode {
 }
 
 /// Publishes `RATE` outcomes a second from source `source` with trial ids
-/// 1, 2, ..., keeping the last 10,000 (5 s), which it re-sends whenever a
-/// new subscriber matches, as the simulated gripper does.
+/// 1, 2, ..., keeping the last 50,000 (25 s), which it re-sends whenever a
+/// new subscriber matches, as the simulated gripper does. The history must
+/// cover the outcomes sent into a killed node that it never committed: the
+/// dead reader stays matched until its participant's lease (10 s) ends, and
+/// the restart comes after that or within it.
 fn spawn_publisher(
     publisher: Publisher<GraspOutcome>,
     node: Rc<Node>,
@@ -293,7 +296,7 @@ fn spawn_publisher(
 ) {
     tokio::task::spawn_local(async move {
         let mut rng = ChaCha8Rng::seed_from_u64(seed);
-        let mut history = ResendHistory::new(10_000);
+        let mut history = ResendHistory::new(50_000);
         let new_reader = watch_new_readers(&node).expect("spinner");
         let mut tick = tokio::time::interval(Duration::from_millis(5));
         let per_tick = RATE / 200;

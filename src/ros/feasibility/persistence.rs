@@ -39,20 +39,9 @@ impl Durability {
         let Some(writer) = &self.writer else { return };
         let since = self.applied - self.last_snapshot;
         if since > 0 && (force || since >= self.snapshot_every) {
-            let mut snapshot = state.snapshot(self.applied);
-            // Trial ids admitted but not yet committed are reserved in the
-            // state; the snapshot describes entry `applied`, without them.
-            for entry in self.pending.waiting() {
-                if let Entry::Outcome(o) = entry
-                    && let Some(s) = snapshot.sources.iter_mut().find(|s| s.source == o.source)
-                    && let Ok(i) = s.seen.binary_search(&o.trial_id)
-                {
-                    s.seen.remove(i);
-                }
-            }
-            snapshot
-                .sources
-                .retain(|s| s.floor.is_some() || !s.seen.is_empty());
+            // Trial ids admitted but not yet committed are held apart from
+            // the committed ones, so this is the state after entry `applied`.
+            let snapshot = state.snapshot(self.applied);
             writer.snapshot(snapshot);
             self.last_snapshot = self.applied;
         }

@@ -156,23 +156,50 @@ pub fn check_extents(extents: &[f64]) -> Result<[f64; 3], Rejection> {
 /// the smallest are dropped and any id at or below the largest dropped one
 /// counts as a duplicate (robots number trials upwards, so such an id is a
 /// replay of an old trial).
+///
+/// Ids admitted but not yet committed are held apart (`reserved`): only a
+/// commit moves an id into the window and trims it, so `seen` and `floor`
+/// are always those a replay of the committed journal builds, and a
+/// snapshot taken while outcomes wait for their commit is exact.
 #[derive(Debug, Default)]
 struct TrialIds {
     seen: BTreeSet<u64>,
     floor: Option<u64>,
+    reserved: BTreeSet<u64>,
 }
 
 impl TrialIds {
     const WINDOW: usize = 100_000;
 
-    fn insert(&mut self, id: u64) -> bool {
-        if self.floor.is_some_and(|f| id <= f) || !self.seen.insert(id) {
+    /// Reserves `id` for an outcome awaiting its commit; false for a duplicate.
+    fn reserve(&mut self, id: u64) -> bool {
+        if self.floor.is_some_and(|f| id <= f) || self.seen.contains(&id) {
+            return false;
+        }
+        self.reserved.insert(id)
+    }
+
+    /// Records a committed `id`: into the window, which is trimmed. An id the
+    /// window passed while it waited (other, larger ids committed first)
+    /// stays below the floor, where it counts as seen already. False if the
+    /// window holds it already (a journal holding it twice).
+    fn commit(&mut self, id: u64) -> bool {
+        self.reserved.remove(&id);
+        if self.floor.is_some_and(|f| id <= f) {
+            return true;
+        }
+        if !self.seen.insert(id) {
             return false;
         }
         while self.seen.len() > Self::WINDOW {
             self.floor = self.seen.pop_first();
         }
         true
+    }
+
+    /// Ids committed (in the window or below its floor).
+    fn has_committed(&self) -> bool {
+        self.floor.is_some() || !self.seen.is_empty()
     }
 }
 
@@ -334,7 +361,17 @@ impl FeasibilityState {
 
     fn try_ingest(&mut self, outcome: &GraspOutcome) -> Result<Option<RebuildJob>, Rejection> {
         let record = self.check_and_reserve(outcome)?;
+        self.commit_trial_id(&record);
         Ok(self.learn(&record))
+    }
+
+    /// Moves a reserved (source, trial_id) into its window: the outcome is
+    /// committed (or, without durable state, learned at once).
+    fn commit_trial_id(&mut self, record: &OutcomeRecord) -> bool {
+        self.trial_ids
+            .entry(record.source.clone())
+            .or_default()
+            .commit(record.trial_id)
     }
 
     /// Validates an outcome and reserves its (source, trial_id), so a second
@@ -352,7 +389,7 @@ impl FeasibilityState {
             });
         }
         let ids = self.trial_ids.entry(outcome.source.clone()).or_default();
-        if !ids.insert(outcome.trial_id) {
+        if !ids.reserve(outcome.trial_id) {
             return Err(Rejection::Duplicate {
                 source_name: echo(&outcome.source),
                 trial_id: outcome.trial_id,
@@ -570,6 +607,36 @@ mod tests {
                 .unwrap(),
         )
         .unwrap()
+    }
+
+    /// A snapshot taken while admitted outcomes wait for their commit is the
+    /// state after the committed ones, also once a source's window is full
+    /// (reserving used to trim the window and raise its floor early).
+    #[test]
+    fn a_snapshot_with_outcomes_waiting_for_their_commit_is_the_committed_state() {
+        use crate::persist::Entry;
+        let mut live = state(1_000_000);
+        let mut replayed = state(1_000_000);
+        let committed = TrialIds::WINDOW as u64 + 10;
+        let extents = |id: u64| vec![0.01 + (id % 7) as f64 * 0.005, 0.05, 0.07];
+        for id in 1..=committed {
+            let admitted = live.admit(&outcome(id, extents(id), id % 3 == 0)).unwrap();
+            let entry = Entry::Outcome(admitted);
+            live.apply_committed(&entry);
+            replayed.replay(&entry).unwrap();
+        }
+        for id in committed + 1..=committed + 40 {
+            live.admit(&outcome(id, extents(id), true)).unwrap();
+        }
+        assert!(
+            live.snapshot(committed).encode() == replayed.snapshot(committed).encode(),
+            "the snapshot holds ids that wait for their commit"
+        );
+        // The waiting ones are still duplicates, and so are the committed ones.
+        for id in [committed + 1, committed + 40, committed, 1] {
+            let err = live.admit(&outcome(id, extents(id), true)).unwrap_err();
+            assert_eq!(err.kind(), "duplicate", "trial {id}");
+        }
     }
 
     #[test]

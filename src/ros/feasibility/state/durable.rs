@@ -29,6 +29,7 @@ impl FeasibilityState {
         match entry {
             Entry::Outcome(record) => {
                 self.counters.accepted += 1;
+                self.commit_trial_id(record);
                 self.learn(record).into_iter().collect()
             }
             Entry::Params(p) => self.set_params(p.clone()),
@@ -45,12 +46,7 @@ impl FeasibilityState {
                 super::check_extents(&o.extents).map_err(|e| e.to_string())?;
                 self.map_index(&o.orientation, &o.approach)
                     .map_err(|e| e.to_string())?;
-                if !self
-                    .trial_ids
-                    .entry(o.source.clone())
-                    .or_default()
-                    .insert(o.trial_id)
-                {
+                if !self.commit_trial_id(o) {
                     return Err(format!(
                         "trial {} of source '{}' is journaled twice",
                         o.trial_id, o.source
@@ -107,6 +103,8 @@ impl FeasibilityState {
         let mut sources: Vec<SourceIds> = self
             .trial_ids
             .iter()
+            // Sources with only reserved ids have nothing committed yet.
+            .filter(|(_, ids)| ids.has_committed())
             .map(|(source, ids)| SourceIds {
                 source: source.clone(),
                 floor: ids.floor,
