@@ -15,7 +15,7 @@ cd "$repo"
 cases="${1:-100000}"
 shift || true
 targets=("$@")
-[[ ${#targets[@]} -gt 0 ]] || targets=(outcome query params ros_args params_file csv urdf)
+[[ ${#targets[@]} -gt 0 ]] || targets=(outcome query params ros_args params_file csv urdf state_file)
 
 cargo test --release --test fuzz --no-run
 export DARLING_FUZZ_CASES="$cases"

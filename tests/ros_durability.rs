@@ -83,6 +83,8 @@ fn isolated(test: &str) -> bool {
         .unwrap_or_else(|e| {
             panic!("cannot run `unshare -n -m` ({e}): these tests need util-linux, iproute2 and root")
         });
+    // What the test reported (its figures), shown with --nocapture.
+    eprint!("{}", String::from_utf8_lossy(&out.stderr));
     assert!(
         out.status.success(),
         "{test} failed inside its namespaces ({})\n--- stdout\n{}\n--- stderr\n{}",
@@ -395,9 +397,6 @@ fn check_restores_exactly(dir: &Path) -> (FeasibilityState, u64, u64) {
 }
 
 #[test]
-#[ignore = "does not pass yet: under repeated kills at 2,000/s the restarted node falls further \
-            behind what was sent (README, Durability: known gaps); run with \
-            cargo test --test ros_durability -- --ignored"]
 fn kill_9_under_load_restores_exactly_and_loses_nothing() {
     if !isolated("kill_9_under_load_restores_exactly_and_loses_nothing") {
         return;

@@ -20,6 +20,7 @@ mod params_file;
 mod query;
 mod ros_args;
 mod snapshot;
+mod state_file;
 mod urdf;
 
 use std::fmt::Debug;
