@@ -5,7 +5,7 @@
 #
 # Usage: scripts/fuzz.sh [CASES] [TARGET...]
 #   CASES   cases per target (default 100000)
-#   TARGET  any of: outcome query params ros_args params_file csv urdf (default all)
+#   TARGET  any of: outcome query params ros_args params_file csv urdf state_file (default all)
 # Environment: DARLING_FUZZ_SEED=N runs every target from seed N instead;
 # DARLING_FUZZ_CASE_LIMIT_S bounds one case (default 10 s in release; longer is a hang).
 set -euo pipefail
