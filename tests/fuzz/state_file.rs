@@ -28,7 +28,7 @@ fn outcome(source: &str, id: u64) -> GraspOutcome {
         orientation: ["x_up", "y_up", "z_up"][(id % 3) as usize].into(),
         approach: ["x", "y", "z"][(id / 3 % 3) as usize].into(),
         object_extents: vec![0.01 + 0.002 * x, 0.03 + 0.001 * x, 0.06],
-        success: id % 4 != 0,
+        success: !id.is_multiple_of(4),
         ..Default::default()
     }
 }
