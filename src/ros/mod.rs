@@ -13,6 +13,7 @@ pub mod param_server;
 pub mod param_store;
 pub mod params_file;
 pub mod qos;
+pub mod readers;
 pub mod resend;
 pub mod runtime;
 pub mod service_util;

@@ -29,7 +29,9 @@ use crate::ros::{
     msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome},
     param_server::{ApplyFn, ParamServer},
     param_store::ParamStore,
-    qos, runtime,
+    qos,
+    readers::ReaderWatch,
+    runtime,
     service_util::ReplyGate,
     std_msgs::{DiagnosticArray, DiagnosticStatus, Header, Image, KeyValue, Time},
 };
@@ -53,19 +55,77 @@ struct Shared {
     images: Vec<Publisher<Image>>,
     image_size_m: f64,
     image_pixels: u32,
+    image_state: RefCell<Vec<ImageState>>,
     jobs: mpsc::UnboundedSender<RebuildJob>,
     durable: RefCell<Durability>,
 }
 
+/// Whether a map's image needs publishing, and whether one is being rendered.
+#[derive(Debug, Clone, Copy, Default)]
+struct ImageState {
+    dirty: bool,
+    rendering: bool,
+}
+
 impl Shared {
-    fn publish_image(&self, map: usize) {
+    /// Renders, off this thread, and publishes the image of every map whose
+    /// tree changed since its last image and whose topic has a reader; at
+    /// most one render per map at a time. Called once a second, so a map
+    /// that rebuilds several times a second costs one image a second, not
+    /// one per rebuild.
+    fn publish_images(self: &Rc<Self>, has_reader: &[bool]) {
         let state = self.state.borrow();
-        let (Some(m), Some(publisher)) = (state.maps().maps().get(map), self.images.get(map)) else {
-            return;
-        };
-        let img = image::render(m, self.image_size_m, self.image_pixels, Time::now());
-        if let Err(e) = publisher.publish(img) {
-            log::warn!("cannot publish selection-map image: {e:?}");
+        for (i, m) in state.maps().maps().iter().enumerate() {
+            let due = {
+                let mut images = self.image_state.borrow_mut();
+                match images.get_mut(i) {
+                    Some(s) if s.dirty && !s.rendering && has_reader.get(i) == Some(&true) => {
+                        s.dirty = false;
+                        s.rendering = true;
+                        true
+                    }
+                    _ => false,
+                }
+            };
+            if !due {
+                continue;
+            }
+            let (orientation, approach) = (m.orientation().to_owned(), m.approach().to_owned());
+            let tree = m.learner().tree().cloned();
+            let (size_m, pixels) = (self.image_size_m, self.image_pixels);
+            let shared = Rc::clone(self);
+            tokio::task::spawn_local(async move {
+                let rendered = tokio::task::spawn_blocking(move || {
+                    image::render_tree(
+                        &orientation,
+                        &approach,
+                        tree.as_ref(),
+                        size_m,
+                        pixels,
+                        Time::now(),
+                    )
+                })
+                .await;
+                if let Some(s) = shared.image_state.borrow_mut().get_mut(i) {
+                    s.rendering = false;
+                }
+                match (rendered, shared.images.get(i)) {
+                    (Ok(img), Some(publisher)) => {
+                        if let Err(e) = publisher.publish(img) {
+                            log::warn!("cannot publish selection-map image: {e:?}");
+                        }
+                    }
+                    (Err(e), _) => log::error!("rendering a selection-map image failed: {e}"),
+                    _ => {}
+                }
+            });
+        }
+    }
+
+    /// The map's tree changed: its image is due.
+    fn image_changed(&self, map: usize) {
+        if let Some(s) = self.image_state.borrow_mut().get_mut(map) {
+            s.dirty = true;
         }
     }
 
@@ -258,14 +318,21 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         image_size_m: store.f64("map_image_size_m").unwrap_or(0.08),
         image_pixels: u32::try_from(store.i64("map_image_pixels").unwrap_or(160)).unwrap_or(160),
         store: Rc::new(RefCell::new(store)),
+        image_state: RefCell::new(vec![
+            ImageState {
+                dirty: true,
+                rendering: false
+            };
+            images.len()
+        ]),
         images,
         jobs: jobs_tx,
         durable: RefCell::new(opened.durability),
     });
     shared.flush();
-    for i in 0..shared.images.len() {
-        shared.publish_image(i);
-    }
+    let readers = ReaderWatch::new(&node);
+    let mut image_readers = vec![false; shared.images.len()];
+    let mut diagnostics_reader = false;
 
     let gate = ReplyGate::new(&context);
     let apply: ApplyFn = {
@@ -346,6 +413,15 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
                 }
             },
             _ = tick.tick() => {
+                let changes = readers.changes();
+                for (p, has) in shared.images.iter().zip(image_readers.iter_mut()) {
+                    changes.update(&node, p, has);
+                }
+                changes.update(&node, &diagnostics, &mut diagnostics_reader);
+                shared.publish_images(&image_readers);
+                if !diagnostics_reader {
+                    continue;
+                }
                 let mut report = diagnostics_report(&shared.state.borrow(), &fqn);
                 durability_report(&shared.durable.borrow(), opened.dir.as_deref(), &mut report);
                 if let Err(e) = diagnostics.publish(report) {
@@ -423,7 +499,7 @@ async fn rebuilder(shared: Rc<Shared>, mut jobs: mpsc::UnboundedReceiver<Rebuild
             match built {
                 Ok((map, tree, seconds)) => {
                     let next = shared.state.borrow_mut().install(map, tree, seconds);
-                    shared.publish_image(map);
+                    shared.image_changed(map);
                     shared.dispatch(next);
                 }
                 Err(e) => log::error!("a tree build failed: {e}"),
