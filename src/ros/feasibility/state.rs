@@ -163,7 +163,7 @@ pub fn check_extents(extents: &[f64]) -> Result<[f64; 3], Rejection> {
 /// snapshot taken while outcomes wait for their commit is exact.
 #[derive(Debug, Default)]
 struct TrialIds {
-    seen: BTreeSet<u64>,
+    seen: IdRuns,
     floor: Option<u64>,
     reserved: BTreeSet<u64>,
 }
@@ -200,6 +200,94 @@ impl TrialIds {
     /// Ids committed (in the window or below its floor).
     fn has_committed(&self) -> bool {
         self.floor.is_some() || !self.seen.is_empty()
+    }
+}
+
+/// A set of ids held as runs of consecutive ids, because that is what robots
+/// send: a source numbering 1, 2, 3, ... costs one entry instead of one per
+/// id. A set of single ids costs roughly 15 bytes per id, so the node grew by
+/// some 3 MB while two robots filled their windows in `scripts/soak.sh` (an
+/// estimate from the set's layout, not measured alone). Scattered ids cost
+/// one entry each, as before.
+#[derive(Debug, Default, Clone, PartialEq)]
+struct IdRuns {
+    /// Disjoint, non-adjacent runs: first id → last id.
+    runs: BTreeMap<u64, u64>,
+    /// Ids in `runs`.
+    len: usize,
+}
+
+impl IdRuns {
+    fn contains(&self, id: &u64) -> bool {
+        self.runs
+            .range(..=*id)
+            .next_back()
+            .is_some_and(|(_, &last)| *id <= last)
+    }
+
+    /// Adds `id`; false if it was there.
+    fn insert(&mut self, id: u64) -> bool {
+        if self.contains(&id) {
+            return false;
+        }
+        let before = self
+            .runs
+            .range(..id)
+            .next_back()
+            .filter(|&(_, &last)| last + 1 == id)
+            .map(|(&first, _)| first);
+        let after = id
+            .checked_add(1)
+            .and_then(|next| self.runs.get(&next).map(|&last| (next, last)));
+        match (before, after) {
+            (Some(first), Some((next, last))) => {
+                self.runs.remove(&next);
+                self.runs.insert(first, last);
+            }
+            (Some(first), None) => {
+                self.runs.insert(first, id);
+            }
+            (None, Some((next, last))) => {
+                self.runs.remove(&next);
+                self.runs.insert(id, last);
+            }
+            (None, None) => {
+                self.runs.insert(id, id);
+            }
+        }
+        self.len += 1;
+        true
+    }
+
+    /// Removes and returns the smallest id.
+    fn pop_first(&mut self) -> Option<u64> {
+        let (first, last) = self.runs.pop_first()?;
+        if first < last {
+            self.runs.insert(first + 1, last);
+        }
+        self.len -= 1;
+        Some(first)
+    }
+
+    fn len(&self) -> usize {
+        self.len
+    }
+
+    fn is_empty(&self) -> bool {
+        self.len == 0
+    }
+
+    /// Every id, ascending.
+    fn iter(&self) -> impl Iterator<Item = u64> + '_ {
+        self.runs.iter().flat_map(|(&first, &last)| first..=last)
+    }
+}
+
+impl Extend<u64> for IdRuns {
+    fn extend<I: IntoIterator<Item = u64>>(&mut self, ids: I) {
+        for id in ids {
+            self.insert(id);
+        }
     }
 }
 
@@ -637,6 +725,40 @@ mod tests {
             let err = live.admit(&outcome(id, extents(id), true)).unwrap_err();
             assert_eq!(err.kind(), "duplicate", "trial {id}");
         }
+    }
+
+    #[test]
+    fn id_runs_behave_as_a_set() {
+        // Against the plain set they replace: runs, scattered ids, repeats,
+        // and the smallest ids dropped as a window does.
+        let mut runs = IdRuns::default();
+        let mut set = BTreeSet::new();
+        let mut x: u64 = 12345;
+        let mut next = 0u64;
+        for i in 0..150_000u64 {
+            x = x
+                .wrapping_mul(6364136223846793005)
+                .wrapping_add(1442695040888963407);
+            let id = match x >> 61 {
+                0 => next.saturating_sub(x >> 50 & 1023),
+                1 => (x >> 20) % (next + 1000),
+                _ => {
+                    next += 1 + u64::from(i % 97 == 0);
+                    next
+                }
+            };
+            assert_eq!(runs.contains(&id), set.contains(&id), "id {id} at step {i}");
+            assert_eq!(runs.insert(id), set.insert(id), "id {id} at step {i}");
+            while set.len() > 20_000 {
+                assert_eq!(runs.pop_first(), set.pop_first());
+            }
+            assert_eq!((runs.len(), runs.is_empty()), (set.len(), set.is_empty()));
+        }
+        assert!(runs.iter().eq(set.iter().copied()));
+        assert!(runs.runs.len() < set.len() / 2, "{} runs", runs.runs.len());
+        let mut back = IdRuns::default();
+        back.extend(runs.iter());
+        assert_eq!(back, runs);
     }
 
     #[test]

@@ -108,7 +108,7 @@ impl FeasibilityState {
             .map(|(source, ids)| SourceIds {
                 source: source.clone(),
                 floor: ids.floor,
-                seen: ids.seen.iter().copied().collect(),
+                seen: ids.seen.iter().collect(),
             })
             .collect();
         sources.sort_by(|a, b| a.source.cmp(&b.source));
