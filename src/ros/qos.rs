@@ -7,17 +7,29 @@ use ros2_client::{
 
 /// Depth of the outcome reader: how many received, not yet learned outcomes
 /// may queue before the oldest is dropped.
-pub const OUTCOME_DEPTH: usize = 100_000;
+///
+/// RustDDS keeps the last `depth` samples of a topic whether the node has
+/// taken them or not, about 520 bytes each, so the depth is also memory the
+/// node holds for good once that many outcomes arrived: 52 MB at the former
+/// 100,000, which took 20 s to fill at 5,000 outcomes/s and made the soak
+/// test's memory grow that long (`scripts/soak.sh`); in the same test the
+/// service p99 was 19.5 ms under load with 100,000 and 4.0 ms with 10,000,
+/// and 22 ms against 3 ms once the load had stopped (one run each). The node
+/// takes outcomes off the reader as they come (checking and queueing one for
+/// its commit costs microseconds, and the loop's longest handling seen in
+/// the soak was 1.9 ms), so 10,000 is seconds of backlog at the rates
+/// measured: 50,000 outcomes from one rclpy publisher at 9,900/s were all
+/// learned, and so were 2 × 2,500/s for 60 s.
+pub const OUTCOME_DEPTH: usize = 10_000;
 
 /// Grasp outcomes: reliable, volatile, keep-last [`OUTCOME_DEPTH`].
 ///
 /// Every outcome is evidence the learner cannot get back, so the reader is
 /// reliable (lost datagrams are repaired) and its history is deep enough to
-/// absorb a burst much faster than learning (measured: 20 000 outcomes from
-/// one rclpy publisher in 1 s; a depth of 1000 lost 7 % of them while the
-/// learner caught up). Queued outcomes cost a few hundred bytes each, and
-/// only while a backlog lasts. Volatile durability matches the default
-/// rclpy/rclcpp publisher (reliable, volatile, depth 10), which a
+/// absorb a burst faster than learning (a depth of 1000 lost 7 % of 20,000
+/// outcomes sent by one rclpy publisher in 1 s, docs/ROS.md; see
+/// [`OUTCOME_DEPTH`] for why not deeper). Volatile durability matches the
+/// default rclpy/rclcpp publisher (reliable, volatile, depth 10), which a
 /// transient-local reader would refuse to match. Best-effort publishers do not
 /// match a reliable reader; they are not supported.
 pub fn outcomes() -> QosProfile {
