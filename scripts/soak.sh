@@ -59,10 +59,12 @@ echo "soak: ${SECONDS_LOAD} s, 2 publishers x ${RATE}/s, ${QRATE} calls/s, idle 
   -p state_dir:="$out/state" ${SOAK_NODE_ARGS:-} 2>"$out/node.log" &
 node=$!
 pids+=("$node")
-# RSS of the node twice a second, from /proc.
+# RSS (KiB) and CPU time (clock ticks, user + system) of the node twice a
+# second, from /proc.
 ( while [[ -r /proc/$node/status ]]; do
     rss=$(awk '/^VmRSS:/ {print $2}' "/proc/$node/status" 2>/dev/null) || break
-    [[ -n "$rss" ]] && echo "$(now_us) $rss"
+    cpu=$(awk '{print $14 + $15}' "/proc/$node/stat" 2>/dev/null) || break
+    [[ -n "$rss" ]] && echo "$(now_us) $rss $cpu"
     sleep 0.5
   done ) >"$out/rss.txt" &
 pids+=("$!")
@@ -115,6 +117,9 @@ sleep 1.5
 idle2_start=$(now_us)
 sleep "$IDLE"
 idle2_end=$(now_us)
+# CPU seconds of the load generators (user + system), before they stop.
+cpu_s() { awk -v hz="$(getconf CLK_TCK)" '{printf "%.1f", ($14 + $15) / hz}' "/proc/$1/stat"; }
+gen_cpu="publishers $(cpu_s "${pubs[0]}") s and $(cpu_s "${pubs[1]}") s, prober $(cpu_s "$probe") s"
 kill -INT "$probe"; wait "$probe" || true
 for p in "${pubs[@]}"; do kill -INT "$p" 2>/dev/null || true; wait "$p" || true; done
 kill -INT "$node"
@@ -151,6 +156,9 @@ rebuilds_idle=$(awk -F, -v a1="$idle1_start" -v b1="$pub_start" -v a2="$idle2_st
 rss_ref_at=$(( pub_start + RSS_REF * 1000000 ))
 rss_ref=$(awk -v t="$rss_ref_at" '$1 >= t {print $2; exit}' "$out/rss.txt")
 rss_end=$(awk -v t="$pub_end" '$1 <= t {r = $2} END {print r}' "$out/rss.txt")
+node_cpu=$(awk -v a="$pub_start" -v b="$pub_end" -v hz="$(getconf CLK_TCK)" '
+  $1 >= a && $1 <= b {if (!t0) {t0 = $1; c0 = $3}; t1 = $1; c1 = $3}
+  END {printf "%.0f", (t1 > t0 ? 100 * (c1 - c0) / hz / ((t1 - t0) / 1e6) : 0)}' "$out/rss.txt")
 rss_max=$(awk -v a="$pub_start" -v b="$pub_end" '$1 >= a && $1 <= b && $2 > m {m = $2} END {print m}' "$out/rss.txt")
 
 fail=0
@@ -168,6 +176,7 @@ verdict() { if [[ "$1" == 1 ]]; then echo PASS; else echo FAIL; fail=1; fi; }
   echo "calls idle before: $n1 at ${r1}/s, p50 ${p50_1} us, p99 ${p99_1} us, max ${max1} us, not ok $bad1"
   echo "calls loaded:      $nl at ${rl}/s, p50 ${p50_l} us, p99 ${p99_l} us, max ${maxl} us, not ok $badl; $rebuilds_loaded tree rebuilds"
   echo "calls idle after:  $n2 at ${r2}/s, p50 ${p50_2} us, p99 ${p99_2} us, max ${max2} us, not ok $bad2; rebuilds in idle phases: $rebuilds_idle"
+  echo "CPU: node ${node_cpu} % of one core during the load; whole run: $gen_cpu"
   echo "node RSS: ${rss_ref} KiB at ${RSS_REF} s, ${rss_end} KiB at the end, max ${rss_max} KiB"
   ok=1
   for s in a b; do
