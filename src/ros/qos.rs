@@ -9,8 +9,8 @@ use ros2_client::{
 /// may queue before the oldest is dropped.
 ///
 /// RustDDS keeps the last `depth` samples of a topic whether the node has
-/// taken them or not, about 520 bytes each, so the depth is also memory the
-/// node holds for good once that many outcomes arrived: 52 MB at the former
+/// taken them or not, about 530 bytes each, so the depth is also memory the
+/// node holds for good once that many outcomes arrived: about 50 MiB at the former
 /// 100,000, which took 20 s to fill at 5,000 outcomes/s and made the soak
 /// test's memory grow that long (`scripts/soak.sh`); in the same test the
 /// service p99 was 19.5 ms under load with 100,000 and 4.0 ms with 10,000,

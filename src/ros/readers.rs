@@ -5,9 +5,10 @@
 //! KeepLast depth only below the point every matched reader acknowledged;
 //! with no reader matched that point is 0, so every sample is kept up to its
 //! backstop of 8192 samples per writer, whatever the depth. The feasibility
-//! node's nine latched map images (76.8 KB each at 160 × 160) grew its RSS
-//! by 4 MB/s in the soak test that way (`scripts/soak.sh`, heaptrack:
-//! 74 MB held by `Image` serialisation after 15 s). A volatile sample that
+//! node's nine latched map images (76.8 kB each at 160 × 160), one per tree
+//! rebuild, grew its RSS by about 4 MiB/s in the soak test that way
+//! (`scripts/soak.sh`; heaptrack after 15 s: 74 of the 77 MB peak heap held
+//! by `Image` serialisation). A volatile sample that
 //! no reader matches reaches no one anyway, and a latched one is published
 //! as soon as a reader appears, so not publishing then loses nothing.
 

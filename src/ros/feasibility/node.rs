@@ -4,10 +4,11 @@
 //! the ros2-client spinner, the outcome subscriptions, the feasibility
 //! service, the parameter services and a 1 Hz diagnostics timer share the
 //! state through `Rc<RefCell<_>>` without locks, and no borrow is held across
-//! an `await`. Tree rebuilds are the only heavy work; they run on tokio's
-//! blocking pool (at most [`MAX_PARALLEL_BUILDS`] at a time) while the
-//! previous tree keeps answering (the paper's §4 interleaved schedule), so a
-//! query never waits for a rebuild.
+//! an `await`. Tree rebuilds and map-image renders are the heavy work; they
+//! run on tokio's blocking pool (builds at most [`MAX_PARALLEL_BUILDS`] at a
+//! time) while the previous tree keeps answering (the paper's §4 interleaved
+//! schedule), so a query never waits for either. Images and /diagnostics go
+//! out only while a reader is matched ([`crate::ros::readers`] says why).
 
 use std::{cell::RefCell, rc::Rc, sync::Arc, time::Instant};
 
