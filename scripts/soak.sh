@@ -122,12 +122,16 @@ cpu_s() { awk -v hz="$(getconf CLK_TCK)" '{printf "%.1f", ($14 + $15) / hz}' "/p
 gen_cpu="publishers $(cpu_s "${pubs[0]}") s and $(cpu_s "${pubs[1]}") s, prober $(cpu_s "$probe") s"
 kill -INT "$probe"; wait "$probe" || true
 for p in "${pubs[@]}"; do kill -INT "$p" 2>/dev/null || true; wait "$p" || true; done
-kill -INT "$node"
+kill -INT "$node" 2>/dev/null || true
 node_rc=0; wait "$node" || node_rc=$?
 pids=()
 
-target/release/darling export --state-dir "$out/state" --out "$out/export" 2>"$out/export.log"
-committed() { awk -F, -v s="$1" 'NR > 1 && $2 == "outcome" && $3 == s {n++} END {print n + 0}' "$out/export/journal.csv"; }
+target/release/darling export --state-dir "$out/state" --out "$out/export" 2>"$out/export.log" ||
+  echo "soak: darling export failed: $(cat "$out/export.log")" >&2
+committed() {
+  awk -F, -v s="$1" 'NR > 1 && $2 == "outcome" && $3 == s {n++} END {print n + 0}' "$out/export/journal.csv" 2>/dev/null ||
+    echo 0
+}
 
 pub_start=$(( $(kv "$out/pub_a.txt" start_us) > $(kv "$out/pub_b.txt" start_us) ? $(kv "$out/pub_a.txt" start_us) : $(kv "$out/pub_b.txt" start_us) ))
 pub_end=$(( $(kv "$out/pub_a.txt" end_us) < $(kv "$out/pub_b.txt" end_us) ? $(kv "$out/pub_a.txt" end_us) : $(kv "$out/pub_b.txt" end_us) ))
