@@ -85,6 +85,12 @@ fn isolated(test: &str) -> bool {
         });
     // What the test reported (its figures), shown with --nocapture.
     eprint!("{}", String::from_utf8_lossy(&out.stderr));
+    // A child that matched no test would pass without testing anything.
+    assert!(
+        String::from_utf8_lossy(&out.stdout).contains("running 1 test"),
+        "{test} did not run inside its namespaces:\n{}",
+        String::from_utf8_lossy(&out.stdout)
+    );
     assert!(
         out.status.success(),
         "{test} failed inside its namespaces ({})\n--- stdout\n{}\n--- stderr\n{}",
@@ -235,7 +241,7 @@ impl TestNode {
             )
             .expect("topic");
         self.node
-            .create_publisher(&t, Some(qos::outcomes()))
+            .create_publisher(&t, Some(qos::outcome_publisher()))
             .expect("publisher")
     }
 

@@ -161,7 +161,7 @@ impl TestNode {
             .expect("topic");
         let p = self
             .node
-            .create_publisher(&t, Some(qos::outcomes()))
+            .create_publisher(&t, Some(qos::outcome_publisher()))
             .expect("publisher");
         tokio::time::timeout(Duration::from_secs(20), p.wait_for_subscription(&self.node))
             .await

@@ -39,6 +39,28 @@ pub fn outcomes() -> QosProfile {
         .history(History::KeepLast { depth: OUTCOME_DEPTH })
 }
 
+/// Depth of an outcome *publisher's* history: 100,000 (50 s at 2,000
+/// outcomes/s).
+///
+/// A reliable RustDDS writer sends only within a window of this many
+/// samples past its slowest reader's acknowledgement. A learner killed with
+/// `kill -9` stays matched until its participant's lease ends (10 s), and
+/// its restarted successor joins as a new reader, so the window has to hold
+/// everything sent meanwhile or the publisher blocks: with the reader's
+/// 10,000 the fault test's publisher at 2,000/s stalled after the first kill
+/// (`tests/ros_durability.rs`; 8,840 outcomes sent over 20 kills instead of
+/// about 260,000).
+pub const OUTCOME_PUBLISHER_DEPTH: usize = 100_000;
+
+/// Grasp outcomes as a publisher sends them: [`outcomes`] with a history of
+/// [`OUTCOME_PUBLISHER_DEPTH`]. Matches the learner's reader (history depth
+/// is not part of QoS matching).
+pub fn outcome_publisher() -> QosProfile {
+    outcomes().history(History::KeepLast {
+        depth: OUTCOME_PUBLISHER_DEPTH,
+    })
+}
+
 /// Services (requests and responses): reliable, keep-last 100, volatile, as
 /// rmw's default service profile but deeper so bursts of clients queue
 /// rather than drop.

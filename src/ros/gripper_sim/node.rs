@@ -147,7 +147,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
         .create_topic(&outcome_name, GraspOutcome::type_name(), &qos::outcomes())
         .map_err(|e| anyhow!("cannot create the outcome topic: {e:?}"))?;
     let outcomes = node
-        .create_publisher::<GraspOutcome>(&outcome_topic, Some(qos::outcomes()))
+        .create_publisher::<GraspOutcome>(&outcome_topic, Some(qos::outcome_publisher()))
         .map_err(|e| anyhow!("cannot publish outcomes: {e:?}"))?;
     let error_name = runtime::ros_name(&setup, store.string("error_topic").unwrap_or_default())?;
     let error_topic = node
