@@ -38,6 +38,24 @@ fn outcome(rng: &mut ChaCha8Rng, id: u64) -> GraspOutcome {
 
 /// The comparable content of a state: the snapshot bytes (every slot, bit
 /// for bit) and each map's tree as printed by Debug (f64 printed exactly).
+/// The restored and the live state both equal the replay after entry `seq`.
+fn assert_all_equal_the_replay(
+    reference: &FeasibilityState,
+    restored: &FeasibilityState,
+    live: &FeasibilityState,
+    seq: u64,
+) {
+    let want = fingerprint(reference, seq);
+    assert!(
+        fingerprint(restored, seq) == want,
+        "restored differs from the replay"
+    );
+    assert!(
+        fingerprint(live, seq) == want,
+        "the live state differs from the replay"
+    );
+}
+
 fn fingerprint(state: &FeasibilityState, seq: u64) -> (Vec<u8>, Vec<String>) {
     let trees = state
         .maps()
@@ -198,15 +216,7 @@ fn restore_equals_replay(schedule: Schedule, n: u64, seed: u64) -> u64 {
             w_parts.next_id
         );
     }
-    let want = fingerprint(&reference, seq);
-    assert!(
-        fingerprint(&restored.state, seq) == want,
-        "restored differs from the replay"
-    );
-    assert!(
-        fingerprint(&live, seq) == want,
-        "the live state differs from the replay"
-    );
+    assert_all_equal_the_replay(&reference, &restored.state, &live, seq);
     snapshot_seq
 }
 
@@ -286,15 +296,7 @@ fn the_source_limit_refuses_new_sources_and_restore_still_equals_replay() {
     assert!(restored.snapshot_seq.is_some() && restored.skipped.is_empty());
     let (reference, _) = replay_journal(&db).unwrap();
     live.rebuild_all_now();
-    let want = fingerprint(&reference, seq);
-    assert!(
-        fingerprint(&restored.state, seq) == want,
-        "restored differs from the replay"
-    );
-    assert!(
-        fingerprint(&live, seq) == want,
-        "the live state differs from the replay"
-    );
+    assert_all_equal_the_replay(&reference, &restored.state, &live, seq);
     // After the restart (the node sets the limit again) the same holds.
     let mut again = restored.state;
     again.set_max_sources(limit);
