@@ -158,3 +158,48 @@ fn store_stays_bounded_under_label_noise() {
         max(&improved[15_000..])
     );
 }
+
+/// The disc of fig. 5 under label noise, in several dimensions (a ball) and
+/// seeds: mean error of the last built tree over a stationary stream.
+fn noisy_ball_error(variant: Variant, dims: usize, seed: u64) -> f64 {
+    let inside = |x: &[f64]| x.iter().map(|v| v * v).sum::<f64>() < 1.0;
+    let mut rng = ChaCha8Rng::seed_from_u64(seed);
+    let point = |rng: &mut ChaCha8Rng| {
+        (0..dims)
+            .map(|_| rng.random_range(-1.5..1.5))
+            .collect::<Vec<f64>>()
+    };
+    let queries: Vec<Vec<f64>> = (0..400).map(|_| point(&mut rng)).collect();
+    let mut learner = Learner::new(dims, params(variant)).unwrap();
+    let (mut total, mut evals) = (0.0, 0);
+    for i in 1..=4000 {
+        let x = point(&mut rng);
+        let flip = rng.random_bool(0.2);
+        learner.observe_and_rebuild(&x, inside(&x) ^ flip).unwrap();
+        if i % 200 == 0 {
+            let wrong = queries
+                .iter()
+                .filter(|q| learner.predict(q).unwrap().feasible != inside(q))
+                .count();
+            total += wrong as f64 / queries.len() as f64;
+            evals += 1;
+        }
+    }
+    total / f64::from(evals)
+}
+
+#[test]
+fn the_nearest_exemplars_vote_beats_the_regions_labels_under_label_noise() {
+    // One exemplar is enough for a determinate region at the default α, so
+    // the paper's labels keep every mislabelled exemplar's box; the vote of
+    // the nine nearest outvotes it.
+    for (dims, seed) in [(2, 11), (2, 12), (3, 13), (4, 14)] {
+        let paper = noisy_ball_error(Variant::Paper, dims, seed);
+        let improved = noisy_ball_error(Variant::Improved, dims, seed);
+        println!("{dims}-D, seed {seed}: improved {improved:.3}, paper {paper:.3}");
+        assert!(
+            improved < 0.75 * paper,
+            "{dims}-D, seed {seed}: improved {improved:.3}, paper {paper:.3}"
+        );
+    }
+}

@@ -6,6 +6,7 @@
 
 mod build;
 mod empty_regions;
+pub mod vote;
 
 use super::error::CoreError;
 use super::exemplar::{TrainingSet, check_point};
@@ -25,6 +26,8 @@ pub struct DarlingTree {
     /// The k-D leaves (roots of the 2^k trees) and the exemplars each holds.
     kd_leaves: Vec<(u32, u32)>,
     exemplars: usize,
+    /// Improved variant: the exemplars whose nearest vote decides `feasible`.
+    vote: Option<vote::Vote>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -61,6 +64,10 @@ pub struct Label {
 }
 
 /// What the tree says about one query point.
+///
+/// Under the improved variant `feasible` is the vote of the stored
+/// exemplars nearest the query ([`vote`]); `interval`, `support` and
+/// `successes` always describe the region.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prediction<'t> {
     /// Whether a grasp is predicted to succeed.
@@ -123,8 +130,10 @@ impl DarlingTree {
         let Node::Leaf(label) = self.nodes[id] else {
             unreachable!("leaf_of returns leaves")
         };
+        // A tied vote (a store of fewer than nine, evenly split) keeps the region's label.
+        let voted = self.vote.as_ref().and_then(|v| v.majority(query));
         Prediction {
-            feasible: label.feasible,
+            feasible: voted.unwrap_or(label.feasible),
             interval: label.interval,
             support: label.support,
             successes: label.successes,

@@ -37,6 +37,7 @@ impl<'a> Builder<'a> {
                 split_dims: Vec::new(),
                 kd_leaves: Vec::with_capacity(leaves_hint),
                 exemplars: set.len(),
+                vote: (params.variant() == Variant::Improved).then(|| super::vote::Vote::build(set)),
             },
             scratch: Vec::with_capacity(set.len()),
             starts: Vec::new(),

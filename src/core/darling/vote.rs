@@ -1,0 +1,254 @@
+//! The improved variant's answer: a vote of the exemplars nearest the query.
+//!
+//! A DARLING region is labelled from its own exemplars only. Near a boundary
+//! the 2^k splits end in regions of one or two exemplars, each determinate
+//! on its own (one success already gives p− > 0.6 at α = 0.5), so the answer
+//! there is a noisy, box-shaped 1-nearest-neighbour rule, and an oblique
+//! boundary in 4-D comes out as a coarse staircase. The improved variant
+//! keeps the tree's regions and intervals (the evidence a caller and the
+//! exploration rule see) and decides `feasible` by the majority of the
+//! [`NEIGHBOURS`] stored exemplars nearest the query: the forgetting-filtered
+//! store already holds only evidence that still holds, so pooling a few of
+//! its nearest exemplars smooths label noise without blurring a boundary
+//! that the store resolves.
+//!
+//! The exemplars are kept in a static k-D tree (median splits on the widest
+//! spread, buckets of at most [`BUCKET`]); the search is exact, with ties in
+//! distance broken by position in the training set, so every answer is a
+//! function of the store alone.
+
+use crate::core::exemplar::TrainingSet;
+
+/// Exemplars that vote on each answer; odd, so a full vote never ties.
+pub const NEIGHBOURS: usize = 9;
+const BUCKET: usize = 8;
+
+#[derive(Debug, Clone, PartialEq)]
+enum VNode {
+    Split {
+        dim: u32,
+        at: f64,
+        left: u32,
+        right: u32,
+    },
+    Bucket {
+        start: u32,
+        end: u32,
+    },
+}
+
+/// The training set's exemplars, arranged for nearest-neighbour votes.
+#[derive(Debug, Clone, PartialEq)]
+pub(super) struct Vote {
+    dims: usize,
+    /// Locations in tree order.
+    points: Vec<f64>,
+    /// Per point in tree order: (position in the training set, success).
+    meta: Vec<(u32, bool)>,
+    nodes: Vec<VNode>,
+}
+
+impl Vote {
+    pub(super) fn build(set: &TrainingSet) -> Self {
+        let n = u32::try_from(set.len()).expect("a training set holds fewer than 2^32 exemplars");
+        let mut order: Vec<u32> = (0..n).collect();
+        let mut vote = Self {
+            dims: set.dims(),
+            points: Vec::with_capacity(set.len() * set.dims()),
+            meta: Vec::with_capacity(set.len()),
+            nodes: Vec::new(),
+        };
+        if n > 0 {
+            vote.split(set, &mut order, 0);
+        }
+        for &i in &order {
+            vote.points.extend_from_slice(set.location(i as usize));
+            vote.meta.push((i, set.success(i as usize)));
+        }
+        vote
+    }
+
+    /// Builds the node for `order[..]`, which starts at `offset` in tree order.
+    fn split(&mut self, set: &TrainingSet, order: &mut [u32], offset: usize) -> u32 {
+        let id = self.nodes.len() as u32;
+        let bucket = VNode::Bucket {
+            start: offset as u32,
+            end: (offset + order.len()) as u32,
+        };
+        self.nodes.push(bucket.clone());
+        let Some(dim) = (order.len() > BUCKET).then(|| widest(set, order)).flatten() else {
+            return id;
+        };
+        let mid = order.len() / 2;
+        order.select_nth_unstable_by(mid, |&a, &b| {
+            let (va, vb) = (set.coordinate(a as usize, dim), set.coordinate(b as usize, dim));
+            va.total_cmp(&vb).then(a.cmp(&b))
+        });
+        let at = set.coordinate(order[mid] as usize, dim);
+        let (l, r) = order.split_at_mut(mid);
+        let left = self.split(set, l, offset);
+        let right = self.split(set, r, offset + mid);
+        self.nodes[id as usize] = VNode::Split {
+            dim: dim as u32,
+            at,
+            left,
+            right,
+        };
+        id
+    }
+
+    /// The majority outcome of the [`NEIGHBOURS`] exemplars nearest `query`,
+    /// or `None` when the vote ties (fewer exemplars than that, evenly split)
+    /// or there are none.
+    pub(super) fn majority(&self, query: &[f64]) -> Option<bool> {
+        let mut best = Best::default();
+        if !self.nodes.is_empty() {
+            self.search(0, query, &mut best);
+        }
+        let successes = best.found[..best.len].iter().filter(|c| c.success).count();
+        let failures = best.len - successes;
+        (successes != failures).then_some(successes > failures)
+    }
+
+    fn search(&self, id: u32, q: &[f64], best: &mut Best) {
+        match self.nodes[id as usize] {
+            VNode::Bucket { start, end } => {
+                for p in start as usize..end as usize {
+                    let x = &self.points[p * self.dims..(p + 1) * self.dims];
+                    let d2 = x.iter().zip(q).map(|(a, b)| (a - b) * (a - b)).sum();
+                    let (order, success) = self.meta[p];
+                    best.offer(Candidate { d2, order, success });
+                }
+            }
+            VNode::Split { dim, at, left, right } => {
+                let diff = q[dim as usize] - at;
+                let (near, far) = if diff < 0.0 { (left, right) } else { (right, left) };
+                self.search(near, q, best);
+                if diff * diff <= best.bound() {
+                    self.search(far, q, best);
+                }
+            }
+        }
+    }
+}
+
+/// The dimension of widest spread among `order`, or `None` when all coincide.
+fn widest(set: &TrainingSet, order: &[u32]) -> Option<usize> {
+    let spread = |d: usize| {
+        let (lo, hi) = order
+            .iter()
+            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
+                let v = set.coordinate(i as usize, d);
+                (lo.min(v), hi.max(v))
+            });
+        hi - lo
+    };
+    let (dim, width) = (0..set.dims())
+        .map(|d| (d, spread(d)))
+        .fold((0, f64::NEG_INFINITY), |b, c| if c.1 > b.1 { c } else { b });
+    (width > 0.0).then_some(dim)
+}
+
+#[derive(Debug, Clone, Copy, Default)]
+struct Candidate {
+    d2: f64,
+    order: u32,
+    success: bool,
+}
+
+impl Candidate {
+    fn before(&self, other: &Candidate) -> bool {
+        (self.d2, self.order) < (other.d2, other.order)
+    }
+}
+
+/// The nearest candidates so far, sorted.
+#[derive(Default)]
+struct Best {
+    found: [Candidate; NEIGHBOURS],
+    len: usize,
+}
+
+impl Best {
+    fn bound(&self) -> f64 {
+        if self.len < NEIGHBOURS {
+            f64::INFINITY
+        } else {
+            self.found[NEIGHBOURS - 1].d2
+        }
+    }
+
+    fn offer(&mut self, c: Candidate) {
+        if self.len == NEIGHBOURS && !c.before(&self.found[NEIGHBOURS - 1]) {
+            return;
+        }
+        let mut at = self.len.min(NEIGHBOURS - 1);
+        while at > 0 && c.before(&self.found[at - 1]) {
+            self.found[at] = self.found[at - 1];
+            at -= 1;
+        }
+        self.found[at] = c;
+        self.len = (self.len + 1).min(NEIGHBOURS);
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
+
+    fn brute_force(set: &TrainingSet, q: &[f64]) -> Option<bool> {
+        let mut all: Vec<(f64, usize)> = (0..set.len())
+            .map(|i| {
+                let d2 = set
+                    .location(i)
+                    .iter()
+                    .zip(q)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum();
+                (d2, i)
+            })
+            .collect();
+        all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+        let voters = &all[..all.len().min(NEIGHBOURS)];
+        let s = voters.iter().filter(|(_, i)| set.success(*i)).count();
+        (2 * s != voters.len()).then_some(2 * s > voters.len())
+    }
+
+    #[test]
+    fn the_vote_is_the_brute_force_majority() {
+        let mut r = ChaCha8Rng::seed_from_u64(3);
+        for (n, dims) in [(0, 2), (4, 2), (9, 1), (200, 2), (1000, 4), (300, 3)] {
+            let mut set = TrainingSet::new(dims);
+            for _ in 0..n {
+                // A coarse grid makes many exact distance ties.
+                let x: Vec<f64> = (0..dims)
+                    .map(|_| f64::from(r.random_range(0..6u8)) / 5.0)
+                    .collect();
+                set.push(&x, r.random_bool(0.4)).unwrap();
+            }
+            let vote = Vote::build(&set);
+            for _ in 0..300 {
+                let q: Vec<f64> = (0..dims).map(|_| r.random_range(-0.2..1.2)).collect();
+                assert_eq!(
+                    vote.majority(&q),
+                    brute_force(&set, &q),
+                    "n {n} dims {dims} q {q:?}"
+                );
+            }
+        }
+    }
+
+    #[test]
+    fn coincident_exemplars_make_one_bucket() {
+        let mut set = TrainingSet::new(2);
+        for i in 0..20 {
+            set.push(&[0.5, 0.5], i % 3 != 0).unwrap();
+        }
+        let vote = Vote::build(&set);
+        assert_eq!(vote.nodes.len(), 1);
+        // The first nine by position: six successes, three failures.
+        assert_eq!(vote.majority(&[0.0, 0.0]), Some(true));
+    }
+}
