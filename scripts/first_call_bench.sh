@@ -2,7 +2,8 @@
 # Fresh rclpy clients' first calls: feasibility_node against an rclpy server
 # of the same service, alternating, with the node's part of each call taken
 # from the packets on the wire. Root (unshare -n).
-# Usage: scripts/first_call_bench.sh [CALLS per server, default 90]
+# Then fresh reliable publishers' wait_for_all_acked, with the node's part.
+# Usage: scripts/first_call_bench.sh [CALLS per server, default 90] [PUBLISHERS, default CALLS]
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
@@ -20,4 +21,4 @@ node=$!
 server=$!
 trap 'kill -INT $node $server 2>/dev/null; wait $node $server 2>/dev/null' EXIT
 sleep 1.5
-.venv/bin/python tests/python/bench/first_calls.py "${1:-90}"
+.venv/bin/python tests/python/bench/first_calls.py "${1:-90}" "${2:-${1:-90}}"

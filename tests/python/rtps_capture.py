@@ -1,4 +1,4 @@
-"""Kernel timestamps of service requests and their responses on loopback.
+"""Kernel timestamps of service calls and of acknowledgements on loopback.
 
 A fresh client's first call has two parts: the server's (request DATA on the
 wire until response DATA on the wire) and the client's own (its call path,
@@ -9,6 +9,10 @@ reply reader with an unknown sequence number, and its response names either
 the request (writer GUID and sequence number, as rmw_fastrtps does) or the
 reply reader and the request's sequence number (as ros2-client does).
 
+An acknowledgement (`wait_for_all_acked`) has two marks on the wire: the
+sample's DATA and the reader's first ACKNACK whose base passes it. The time
+between them is the reader's part; the rest is the writer's.
+
 Needs root and a private network namespace (a packet socket on lo).
 """
 
@@ -18,6 +22,7 @@ import threading
 
 ETH_P_ALL = 0x0003
 SO_TIMESTAMPNS = 35
+ACKNACK = 0x06
 DATA = 0x15
 INFO_DST = 0x0E
 # PID_RELATED_SAMPLE_IDENTITY: the value Fast DDS and RustDDS use, and the
@@ -48,21 +53,27 @@ def related_identity(body, flags, little):
     return None
 
 
-def data_submessages(payload):
-    """(writer GUID hex, sequence number, related identity) of each DATA in an RTPS message."""
-    prefix, pos, found = payload[8:20].hex(), 20, []
+def submessages(payload):
+    """(kind, flags, little-endian, body, destination GUID prefix) of each
+    submessage of an RTPS message, with the source GUID prefix."""
+    source, dest, pos, found = payload[8:20].hex(), None, 20, []
     while pos + 4 <= len(payload):
         kind, flags = payload[pos], payload[pos + 1]
         little = bool(flags & 1)
         size = struct.unpack("<H" if little else ">H", payload[pos + 2 : pos + 4])[0]
         body = payload[pos + 4 : pos + 4 + size] if size else payload[pos + 4 :]
-        if kind == DATA and len(body) >= 20:
-            writer = prefix + body[8:12].hex()
-            found.append((writer, sequence_number(body[12:20], little), related_identity(body, flags, little)))
+        if kind == INFO_DST and len(body) >= 12:
+            dest = body[:12].hex()
+        found.append((kind, flags, little, body, dest))
         if size == 0:
             break
         pos += 4 + size
-    return found
+    return source, found
+
+
+def user_entity(entity):
+    """Whether an entity id (4 bytes) is a user endpoint, not a built-in one."""
+    return entity[3] & 0xC0 == 0
 
 
 class Capture:
@@ -74,6 +85,8 @@ class Capture:
         # the response's writer). The last: a response sent again on a
         # repair counts from the copy that could deliver it.
         self.answered = {}
+        self.samples = {}  # user (writer GUID, sn) -> first time its DATA went out, ns
+        self.acknacks = []  # (time, reader GUID prefix, writer GUID, base: all below acknowledged)
         self._stop = threading.Event()
         self._sock = socket.socket(socket.AF_PACKET, socket.SOCK_RAW, socket.htons(ETH_P_ALL))
         self._sock.bind(("lo", 0))
@@ -107,7 +120,16 @@ class Capture:
                 continue
             when = next(struct.unpack("qq", d[:16]) for _, kind, d in anc if kind == SO_TIMESTAMPNS)
             when = when[0] * 1_000_000_000 + when[1]
-            for writer, sn, related in data_submessages(payload):
+            self._record(when, payload)
+
+    def _record(self, when, payload):
+        source, subs = submessages(payload)
+        for kind, flags, little, body, dest in subs:
+            if kind == DATA and len(body) >= 20:
+                writer, sn = source + body[8:12].hex(), sequence_number(body[12:20], little)
+                related = related_identity(body, flags, little)
+                if user_entity(body[8:12]):
+                    self.samples.setdefault((writer, sn), when)
                 if related is None:
                     continue
                 if related[1] == UNKNOWN_SN:
@@ -115,6 +137,8 @@ class Capture:
                     self.requests.setdefault((related[0], sn), when)
                 else:
                     self.answered[related] = (when, writer)
+            elif kind == ACKNACK and len(body) >= 20 and dest and user_entity(body[4:8]):
+                self.acknacks.append((when, source, dest + body[4:8].hex(), sequence_number(body[8:16], little)))
 
     def server_parts(self, responder_vendor):
         """Seconds from each request on the wire to its response, for the
@@ -125,3 +149,19 @@ class Capture:
             for request, (answered, writer) in self.answered.items()
             if writer.startswith(responder_vendor) and request in self.requests
         ]
+
+    def acknowledgements(self, writer_vendor, reader_vendor):
+        """Seconds from each user sample's DATA, written by a `writer_vendor`
+        participant, to the first ACKNACK of a `reader_vendor` participant
+        that passes it, in the order the samples went out. The reader's whole
+        part: a RustDDS reader acknowledges DATA on its own, without waiting
+        for a HEARTBEAT (VENDORED.md)."""
+        parts = []
+        for (writer, sn), sent in sorted(self.samples.items(), key=lambda kv: kv[1]):
+            if not writer.startswith(writer_vendor):
+                continue
+            acked = next((t for t, reader, w, base in self.acknacks
+                          if w == writer and base > sn and t >= sent and reader.startswith(reader_vendor)), None)
+            if acked is not None:
+                parts.append((acked - sent) / 1e9)
+        return parts

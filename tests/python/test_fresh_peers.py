@@ -160,14 +160,33 @@ ACKED = textwrap.dedent(
 )
 
 
+def acked_publisher(name, count, env):
+    """Seconds each of `count` publishes waited in `wait_for_all_acked`, from a fresh publisher."""
+    out = subprocess.run([sys.executable, "-c", ACKED, name, str(count)], env=env, check=True, timeout=60,
+                         capture_output=True, text=True)
+    return [float(line) for line in out.stdout.split()]
+
+
 def test_reliable_publishers_are_acknowledged_at_once(learner, ros_env):
-    """`wait_for_all_acked` after each publish, first message included."""
+    """`wait_for_all_acked` after each publish, first message included; and
+    the node's part of each acknowledgement (DATA to ACKNACK), taken on the
+    wire."""
     times = []
-    for run in range(5):
-        out = subprocess.run([sys.executable, "-c", ACKED, f"acked_{run}", "4"], env=ros_env, check=True,
-                             timeout=60, capture_output=True, text=True)
-        times += [float(line) for line in out.stdout.split()]
+    wire = Capture().start()
+    try:
+        for run in range(5):
+            times += acked_publisher(f"acked_{run}", 4, ros_env)
+    finally:
+        wire.stop()
+    node_part = wire.acknowledgements("010f", RUSTDDS)
     print(f"wait_for_all_acked: {summary(times)}")
+    print(f"feasibility_node's part (DATA to ACKNACK on the wire): {summary(node_part)}")
+    assert len(node_part) >= len(times), f"{len(node_part)} of {len(times)} acknowledgements seen on the wire"
+    # The node's part counts every user sample of the publishers' processes
+    # (their /rosout too). A fresh writer's first sample waits for the node
+    # to discover that writer: 56-96 ms in 250 captured publishers, close to
+    # 100 ms, so only the multi-second waits are caught here.
+    assert max(node_part) < 0.5, f"the node acknowledged a sample after {max(node_part):.3f} s"
     slow = [round(t, 3) for t in times if t >= FAST]
     # 20 of 20 under 100 ms in most runs; once, in a full test run, one took
     # 337 ms, the size of the client-side stalls seen in first calls

@@ -1,11 +1,14 @@
 """Fresh clients' first calls, the node against an rclpy server, with the
-node's part of each call (request to response, on the wire) beside them. The
+node's part of each call (request to response, on the wire) beside them;
+then fresh reliable publishers' `wait_for_all_acked` against the node, with
+the node's part of each (the publisher's DATA to the node's ACKNACK). The
 rclpy server's part cannot be taken: Fast DDS talks to other Fast DDS
 processes over shared memory, not loopback. Run through
 scripts/first_call_bench.sh (network namespace, node and rclpy server
 started there).
 
-    first_calls.py CALLS      # CALLS fresh clients per server, alternating
+    first_calls.py CALLS [PUBLISHERS]   # CALLS fresh clients per server, alternating;
+                                        # PUBLISHERS (default CALLS) fresh publishers of 4 samples each
 """
 
 import os
@@ -17,7 +20,7 @@ import sys
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from rtps_capture import Capture  # noqa: E402
-from test_fresh_peers import FRESH_CLIENT  # noqa: E402
+from test_fresh_peers import FRESH_CLIENT, acked_publisher  # noqa: E402
 
 SLOW = 0.100
 
@@ -35,7 +38,7 @@ def line(name, times):
             f"max {times[-1] * 1000:6.1f} ms  >= 100 ms: {len(slow)} {' '.join(slow)}")
 
 
-def main(calls):
+def main(calls, publishers):
     ours, reference = [], []
     wire = Capture().start()
     try:
@@ -47,7 +50,16 @@ def main(calls):
     print(line("first call, feasibility_node", ours))
     print(line("first call, rclpy server", reference))
     print(line("node's part, on the wire", wire.server_parts("0112")))
+    acks = []
+    wire = Capture().start()
+    try:
+        for run in range(publishers):
+            acks += acked_publisher(f"acked_bench_{run}", 4, os.environ)
+    finally:
+        wire.stop()
+    print(line("wait_for_all_acked", acks))
+    print(line("node's part (DATA to ACKNACK)", wire.acknowledgements("010f", "0112")))
 
 
 if __name__ == "__main__":
-    main(int(sys.argv[1]))
+    main(int(sys.argv[1]), int(sys.argv[2] if len(sys.argv) > 2 else sys.argv[1]))
