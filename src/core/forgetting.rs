@@ -6,10 +6,12 @@
 //! every new observation keep their weight forever: evidence is forgotten
 //! only where newer evidence arrives.
 //!
-//! The improved variant changes the coefficient ([`outcome_aware`]) and
-//! counts only the recently reached part of the store in m
-//! ([`recently_reached`]).
+//! The improved variant changes the coefficient ([`outcome_aware`]), counts
+//! only the recently reached part of the store in m ([`recently_reached`]),
+//! and deletes the obsolete part of a neighbourhood that has changed
+//! ([`change_test`]).
 
+pub mod change_test;
 pub mod outcome_aware;
 pub mod recently_reached;
 
@@ -184,7 +186,56 @@ impl ExemplarStore {
         }
         let decayed = neighbours.len();
         self.neighbours = neighbours;
+        if params.variant() == Variant::Improved {
+            deleted += self.delete_if_changed(x, success, m, d2_m, params);
+        }
         Forgotten { decayed, deleted }
+    }
+
+    /// Improved variant: when the [`change_test`] finds that the
+    /// neighbourhood of `x` has changed, deletes the older exemplars in
+    /// the m-neighbourhood of eq. 4 (squared radius `rim`) that contradict
+    /// `success`; returns how many.
+    fn delete_if_changed(
+        &mut self,
+        x: &[f64],
+        success: bool,
+        m: usize,
+        rim: f64,
+        params: &LearnerValidParams,
+    ) -> usize {
+        let mut neighbours = std::mem::take(&mut self.neighbours);
+        let points = Slots {
+            dims: self.dims,
+            locations: &self.locations,
+            ids: &self.ids,
+        };
+        self.index
+            .nearest(&points, x, change_test::test_size(m), &mut neighbours);
+        let recent_from = self.next_id.saturating_sub(change_test::horizon(params.beta()));
+        let is_recent = |nb: &Neighbour| self.ids[nb.slot as usize] >= recent_from;
+        let agrees = |nb: &Neighbour| self.successes[nb.slot as usize] == success;
+        let mut recent = change_test::Tally::default();
+        recent.add(true);
+        let mut older = change_test::Tally::default();
+        for nb in &neighbours {
+            let tally = if is_recent(nb) { &mut recent } else { &mut older };
+            tally.add(agrees(nb));
+        }
+        if change_test::changed(recent, older) {
+            // No farther than eq. 4 reached: a region this observation does
+            // not forget in keeps what it learned (a newly sampled region's
+            // edge would otherwise eat into the old one).
+            neighbours.retain(|nb| nb.d2 <= rim && !is_recent(nb) && !agrees(nb));
+        } else {
+            neighbours.clear();
+        }
+        let deleted = neighbours.len();
+        for nb in &neighbours {
+            self.delete(nb.slot);
+        }
+        self.neighbours = neighbours;
+        deleted
     }
 
     fn delete(&mut self, slot: u32) {
@@ -276,6 +327,9 @@ impl ExemplarStore {
 #[cfg(test)]
 mod tests {
     use super::*;
+    use crate::core::params::LearnerParams;
+    use rand::{Rng, SeedableRng};
+    use rand_chacha::ChaCha8Rng;
 
     #[test]
     fn coefficient_matches_eq4() {
@@ -313,6 +367,40 @@ mod tests {
                 deleted: 1
             }
         );
+    }
+
+    #[test]
+    fn a_changed_patch_loses_its_old_evidence_and_nothing_else() {
+        // 2000 successes over the unit square, then the world changes in the
+        // patch [0.4, 0.6]^2 only: 20 failures there.
+        let survivors = |variant| {
+            let params = LearnerParams::default().variant(variant).check().unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(5);
+            let mut store = ExemplarStore::new(2);
+            for _ in 0..2000 {
+                store
+                    .observe(&[rng.random(), rng.random()], true, &params)
+                    .unwrap();
+            }
+            let in_patch = |p: &[f64]| p.iter().all(|v| (0.4..0.6).contains(v));
+            let far = |p: &[f64]| p.iter().any(|v| !(0.3..0.7).contains(v));
+            let far_before: Vec<u64> = store.iter().filter(|e| far(e.location)).map(|e| e.id).collect();
+            for _ in 0..20 {
+                let x = [rng.random_range(0.4..0.6), rng.random_range(0.4..0.6)];
+                store.observe(&x, false, &params).unwrap();
+            }
+            let old_in_patch = store.iter().filter(|e| e.success && in_patch(e.location)).count();
+            let far_after = store.iter().filter(|e| far_before.contains(&e.id)).count();
+            (old_in_patch, far_before.len(), far_after)
+        };
+        let (paper, far, far_paper) = survivors(Variant::Paper);
+        let (improved, far_i, far_improved) = survivors(Variant::Improved);
+        assert!(
+            improved * 3 <= paper,
+            "old successes left in the patch: improved {improved}, paper {paper}"
+        );
+        // Away from the patch nothing is forgotten, in either variant.
+        assert_eq!((far_paper, far_improved), (far, far_i));
     }
 
     #[test]
