@@ -1,6 +1,7 @@
 //! One prediction on a built tree: [`Learner::predict`] (what `darling
 //! replay` and the ROS service call, input check included),
-//! [`DarlingTree::predict`], and the boxed [`NaiveTree`] descent.
+//! [`DarlingTree::predict`] (paper variant, and improved: plus the vote of
+//! the nine nearest exemplars), and the boxed [`NaiveTree`] descent.
 //!
 //! Trees are built over the first N trials of the paper's gripper stream;
 //! queries are (a_x, a_y) of fresh objects from the same distribution,
@@ -21,7 +22,7 @@ use std::hint::black_box;
 mod common;
 
 use criterion::{Criterion, Throughput, criterion_group, criterion_main};
-use darling_grasp::core::{DarlingTree, Learner, LearnerValidParams};
+use darling_grasp::core::{DarlingTree, Learner, LearnerValidParams, Variant};
 use darling_grasp::test_utils::{NaiveTree, gripper_queries, gripper_stream};
 
 const SIZES: [usize; 3] = [1_000, 10_000, 100_000];
@@ -35,6 +36,12 @@ fn predict(c: &mut Criterion) {
         let set = stream.training_set(n);
         let tree = DarlingTree::build(&set, &params);
         let naive = NaiveTree::build(&set, &params);
+        let improved_params = params
+            .to_params()
+            .variant(Variant::Improved)
+            .check()
+            .expect("valid");
+        let improved = DarlingTree::build(&set, &improved_params);
         let mut learner = Learner::new(2, params.clone()).expect("two attributes");
         learner.install_tree(tree.clone());
 
@@ -54,6 +61,17 @@ fn predict(c: &mut Criterion) {
             b.iter(|| {
                 i = (i + 1) % QUERIES;
                 tree.predict(black_box(queries.location(i)))
+                    .expect("valid query")
+                    .feasible
+            })
+        });
+        // The improved variant's answer: the tree's region plus the vote of
+        // the nine nearest exemplars.
+        group.bench_function("improved", |b| {
+            b.iter(|| {
+                i = (i + 1) % QUERIES;
+                improved
+                    .predict(black_box(queries.location(i)))
                     .expect("valid query")
                     .feasible
             })

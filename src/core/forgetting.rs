@@ -70,6 +70,8 @@ pub struct ExemplarStore {
     next_id: u64,
     index: NeighbourIndex,
     neighbours: Vec<Neighbour>,
+    /// Scratch for the change test's wider neighbourhood.
+    wider: Vec<Neighbour>,
     recent: RecentlyReached,
 }
 
@@ -106,6 +108,7 @@ impl ExemplarStore {
             next_id: 0,
             index: NeighbourIndex::default(),
             neighbours: Vec::new(),
+            wider: Vec::new(),
             recent: RecentlyReached::default(),
         }
     }
@@ -185,57 +188,58 @@ impl ExemplarStore {
             }
         }
         let decayed = neighbours.len();
-        self.neighbours = neighbours;
         if params.variant() == Variant::Improved {
-            deleted += self.delete_if_changed(x, success, m, d2_m, params);
+            let recent_from = self.recent_from(params);
+            neighbours.retain(|nb| {
+                let slot = nb.slot as usize;
+                self.alive[slot] && self.ids[slot] < recent_from && self.successes[slot] != success
+            });
+            // Most observations contradict nothing older nearby: no test needed.
+            if !neighbours.is_empty() && self.changed_around(x, success, m, recent_from) {
+                for nb in &neighbours {
+                    self.delete(nb.slot);
+                }
+                deleted += neighbours.len();
+            }
         }
+        self.neighbours = neighbours;
         Forgotten { decayed, deleted }
     }
 
-    /// Improved variant: when the [`change_test`] finds that the
-    /// neighbourhood of `x` has changed, deletes the older exemplars in
-    /// the m-neighbourhood of eq. 4 (squared radius `rim`) that contradict
-    /// `success`; returns how many.
-    fn delete_if_changed(
-        &mut self,
-        x: &[f64],
-        success: bool,
-        m: usize,
-        rim: f64,
-        params: &LearnerValidParams,
-    ) -> usize {
-        let mut neighbours = std::mem::take(&mut self.neighbours);
+    /// Ids from this one on count as recent for the [`change_test`].
+    fn recent_from(&self, params: &LearnerValidParams) -> u64 {
+        self.next_id.saturating_sub(change_test::horizon(params.beta()))
+    }
+
+    /// Improved variant: whether the [`change_test`] finds that the
+    /// neighbourhood of `x` (its `4·m` nearest) has changed to `success`.
+    /// The caller then deletes the older exemplars of eq. 4's m-neighbourhood
+    /// that contradict it, and no farther: a region this observation does not
+    /// forget in keeps what it learned (a newly sampled region's edge would
+    /// otherwise eat into an old one).
+    fn changed_around(&mut self, x: &[f64], success: bool, m: usize, recent_from: u64) -> bool {
+        let mut wider = std::mem::take(&mut self.wider);
         let points = Slots {
             dims: self.dims,
             locations: &self.locations,
             ids: &self.ids,
         };
         self.index
-            .nearest(&points, x, change_test::test_size(m), &mut neighbours);
-        let recent_from = self.next_id.saturating_sub(change_test::horizon(params.beta()));
-        let is_recent = |nb: &Neighbour| self.ids[nb.slot as usize] >= recent_from;
-        let agrees = |nb: &Neighbour| self.successes[nb.slot as usize] == success;
+            .nearest(&points, x, change_test::test_size(m), &mut wider);
         let mut recent = change_test::Tally::default();
         recent.add(true);
         let mut older = change_test::Tally::default();
-        for nb in &neighbours {
-            let tally = if is_recent(nb) { &mut recent } else { &mut older };
-            tally.add(agrees(nb));
+        for nb in &wider {
+            let slot = nb.slot as usize;
+            let tally = if self.ids[slot] >= recent_from {
+                &mut recent
+            } else {
+                &mut older
+            };
+            tally.add(self.successes[slot] == success);
         }
-        if change_test::changed(recent, older) {
-            // No farther than eq. 4 reached: a region this observation does
-            // not forget in keeps what it learned (a newly sampled region's
-            // edge would otherwise eat into the old one).
-            neighbours.retain(|nb| nb.d2 <= rim && !is_recent(nb) && !agrees(nb));
-        } else {
-            neighbours.clear();
-        }
-        let deleted = neighbours.len();
-        for nb in &neighbours {
-            self.delete(nb.slot);
-        }
-        self.neighbours = neighbours;
-        deleted
+        self.wider = wider;
+        change_test::changed(recent, older)
     }
 
     fn delete(&mut self, slot: u32) {
