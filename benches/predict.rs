@@ -15,6 +15,14 @@ predict/1000      learner 112 ns   tree 141 ns   naive 57.8 ns
 predict/10000     learner 201 ns   tree 208 ns   naive 246 ns
 predict/100000    learner 260 ns   tree 260 ns   naive 347 ns
 ```
+
+## 2026-12-15, quiet machine, with the improved variant's vote
+
+```
+predict/1000      learner 26.6 ns   tree 24.6 ns   improved 485 ns   naive 16.1 ns
+predict/10000     learner 62.9 ns   tree 64.6 ns   improved 579 ns   naive 49.8 ns
+predict/100000    learner 72.6 ns   tree 68.5 ns   improved 800 ns   naive 59.0 ns
+```
 */
 
 use std::hint::black_box;

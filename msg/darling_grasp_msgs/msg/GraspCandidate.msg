@@ -7,8 +7,10 @@ string orientation
 # Approach: the object axis the gripper travels along, one of "x", "y", "z".
 string approach
 
-# true when the learned selection map predicts the grasp succeeds, i.e. the
-# lower bound p_lower of the region's success probability exceeds p_min.
+# true when the learned selection map predicts the grasp succeeds. Variant
+# "paper": the region's label (p_lower > p_min; a region still indeterminate at
+# the deepest split takes its majority). Variant "improved": most of the 9
+# stored trials nearest the object succeeded.
 bool feasible
 
 # Lower bound of the success probability of the region the object falls in
