@@ -25,7 +25,7 @@ const BUCKET: usize = 16;
 /// Dimensions searched with offsets on the stack; more use the heap.
 const MAX_DIMS: usize = 16;
 
-#[derive(Debug, Clone, PartialEq)]
+#[derive(Debug, Clone, Copy, PartialEq)]
 enum VNode {
     Split {
         dim: u32,
@@ -73,11 +73,10 @@ impl Vote {
     /// Builds the node for `order[..]`, which starts at `offset` in tree order.
     fn split(&mut self, set: &TrainingSet, order: &mut [u32], offset: usize) -> u32 {
         let id = self.nodes.len() as u32;
-        let bucket = VNode::Bucket {
+        self.nodes.push(VNode::Bucket {
             start: offset as u32,
             end: (offset + order.len()) as u32,
-        };
-        self.nodes.push(bucket.clone());
+        });
         let Some(dim) = (order.len() > BUCKET).then(|| widest(set, order)).flatten() else {
             return id;
         };
@@ -245,7 +244,7 @@ mod tests {
     #[test]
     fn the_vote_is_the_brute_force_majority() {
         let mut r = ChaCha8Rng::seed_from_u64(3);
-        for (n, dims) in [(0, 2), (4, 2), (9, 1), (200, 2), (1000, 4), (300, 3)] {
+        for (n, dims) in [(0, 2), (4, 2), (9, 1), (200, 2), (1000, 4), (300, 3), (400, 20)] {
             let mut set = TrainingSet::new(dims);
             for _ in 0..n {
                 // A coarse grid makes many exact distance ties.
