@@ -1,5 +1,5 @@
 //! Target `query`: feasibility requests, as messages and as raw CDR bytes,
-//! into [`FeasibilityState::query`] on a trained state.
+//! into [`FeasibilityState::query`] on a trained state, under each variant.
 //!
 //! The status must be the one the documented rules give; an error names the
 //! field in a short message and carries no candidates; an answer has one
@@ -8,7 +8,7 @@
 
 use std::cell::RefCell;
 
-use darling_grasp::core::LearnerParams;
+use darling_grasp::core::{LearnerParams, Variant};
 use darling_grasp::ros::feasibility::state::{FeasibilityState, MAX_EXTENT_M};
 use darling_grasp::ros::msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
 use proptest::prelude::*;
@@ -72,8 +72,12 @@ fn input() -> impl Strategy<Value = Input> {
 }
 
 /// A state that has learned 900 outcomes over all nine maps, trees installed.
-fn trained() -> FeasibilityState {
-    let params = LearnerParams::default().rebuild_every(25).check().expect("valid");
+fn trained(variant: Variant) -> FeasibilityState {
+    let params = LearnerParams::default()
+        .rebuild_every(25)
+        .variant(variant)
+        .check()
+        .expect("valid");
     let mut state = FeasibilityState::new(params).expect("the nine maps");
     let mut jobs = Vec::new();
     for id in 0..900u64 {
@@ -149,8 +153,13 @@ fn judge(
         check(r.candidates.len() == n, || {
             format!("{} candidates, expected {n}", r.candidates.len())
         })?;
+        // Under the improved variant a region without exemplars may still be
+        // answered feasible (its nearest exemplars' vote); under the paper's
+        // rules it never is.
+        let improved = state.borrow().params().variant() == Variant::Improved;
         for c in &r.candidates {
-            let no_evidence = c.support == 0 && c.p_lower.is_nan() && c.p_upper.is_nan() && !c.feasible;
+            let no_evidence =
+                c.support == 0 && c.p_lower.is_nan() && c.p_upper.is_nan() && (improved || !c.feasible);
             let interval = 0.0 <= c.p_lower && c.p_lower <= c.p_upper && c.p_upper <= 1.0;
             check(no_evidence || interval, || format!("unsound candidate {c:?}"))?;
         }
@@ -167,18 +176,28 @@ fn judge(
 
 #[test]
 fn query() {
-    let state = RefCell::new(trained());
-    let before = Snapshot::of(&state.borrow());
-    fuzz("query", input(), |input| match input {
-        Input::Request(req) => judge(&state, &before, &req),
-        Input::Bytes(bytes) => {
-            for rep in [RepresentationIdentifier::CDR_LE, RepresentationIdentifier::CDR_BE] {
-                if let Ok((req, _)) = deserialize_from_cdr_with_rep_id::<GraspFeasibilityRequest>(&bytes, rep)
-                {
-                    judge(&state, &before, &req)?;
+    let states: Vec<_> = [Variant::Paper, Variant::Improved]
+        .map(|v| {
+            let state = RefCell::new(trained(v));
+            let before = Snapshot::of(&state.borrow());
+            (state, before)
+        })
+        .into();
+    fuzz("query", input(), |input| {
+        for (state, before) in &states {
+            match &input {
+                Input::Request(req) => judge(state, before, req)?,
+                Input::Bytes(bytes) => {
+                    for rep in [RepresentationIdentifier::CDR_LE, RepresentationIdentifier::CDR_BE] {
+                        if let Ok((req, _)) =
+                            deserialize_from_cdr_with_rep_id::<GraspFeasibilityRequest>(bytes, rep)
+                        {
+                            judge(state, before, &req)?;
+                        }
+                    }
                 }
             }
-            Ok(())
         }
+        Ok(())
     });
 }
