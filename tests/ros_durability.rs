@@ -745,6 +745,6 @@ fn read_only_truncated_and_damaged_state_is_refused_and_intact_parts_kept() {
     }
     assert_eq!(l.interrupt(), Some(0), "{}", l.log());
     let log = l.log();
-    assert!(log.contains("passed over a damaged snapshot"), "{log}");
+    assert!(log.contains("passed over the snapshot at entry"), "{log}");
     assert!(log.contains("restored 2100 outcomes"), "{log}");
 }

@@ -121,7 +121,7 @@ pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyho
     }
     for s in &restored.skipped {
         log::warn!(
-            "{}: passed over a damaged {s}; the journal replaces it",
+            "{}: passed over the {s}; the journal replaces it",
             db.path().display()
         );
     }
