@@ -324,8 +324,14 @@ impl StateDb {
         tx.commit().map_err(sql(&path, "cannot commit a snapshot"))
     }
 
-    /// Stored snapshots, newest first, each decoded and checked.
-    pub fn snapshots(&self) -> Result<Vec<StoredSnapshot>, PersistError> {
+    /// Offers the stored snapshots to `accept`, newest first, each decoded
+    /// and checked, until it takes one; returns what it made of that one.
+    /// An older snapshot is read only when every newer one was refused, so a
+    /// restart with an intact newest snapshot decodes that one alone.
+    pub fn first_snapshot<T>(
+        &self,
+        mut accept: impl FnMut(StoredSnapshot) -> Option<T>,
+    ) -> Result<Option<T>, PersistError> {
         let mut stmt = self
             .conn
             .prepare("SELECT seq, version, body, crc FROM snapshots ORDER BY seq DESC")
@@ -340,7 +346,6 @@ impl StateDb {
                 ))
             })
             .map_err(self.err("cannot read the snapshots"))?;
-        let mut out = Vec::new();
         for row in rows {
             let (seq, version, body, crc) = row.map_err(self.err("cannot read a snapshot"))?;
             let snapshot = if version != i64::from(SNAPSHOT_VERSION) {
@@ -356,12 +361,14 @@ impl StateDb {
                     }
                 })
             };
-            out.push(StoredSnapshot {
+            if let Some(taken) = accept(StoredSnapshot {
                 seq: seq as u64,
                 snapshot,
-            });
+            }) {
+                return Ok(Some(taken));
+            }
         }
-        Ok(out)
+        Ok(None)
     }
 }
 

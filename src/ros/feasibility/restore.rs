@@ -28,22 +28,17 @@ pub struct Restored {
 pub fn restore(db: &StateDb) -> Result<Restored, PersistError> {
     let last = db.last_seq()?;
     let mut skipped = Vec::new();
-    let mut start = None;
-    for stored in db.snapshots()? {
+    let start = db.first_snapshot(|stored| {
         let checked = stored.snapshot.and_then(|s| {
             if s.seq > last {
                 return Err(format!("covers entry {} but the journal ends at {last}", s.seq));
             }
             FeasibilityState::from_snapshot(&s).map(|state| (s.seq, state))
         });
-        match checked {
-            Ok(found) => {
-                start = Some(found);
-                break;
-            }
-            Err(reason) => skipped.push(format!("snapshot at entry {}: {reason}", stored.seq)),
-        }
-    }
+        checked
+            .map_err(|reason| skipped.push(format!("snapshot at entry {}: {reason}", stored.seq)))
+            .ok()
+    })?;
     let snapshot_seq = start.as_ref().map(|(seq, _)| *seq);
     let (from, mut state) = match start {
         Some(found) => found,
