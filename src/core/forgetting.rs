@@ -194,8 +194,12 @@ impl ExemplarStore {
                 let slot = nb.slot as usize;
                 self.alive[slot] && self.ids[slot] < recent_from && self.successes[slot] != success
             });
-            // Most observations contradict nothing older nearby: no test needed.
-            if !neighbours.is_empty() && self.changed_around(x, success, m, recent_from) {
+            // Most observations contradict at most one older neighbour (a
+            // boundary, a mislabelled trial), which outcome-aware decay
+            // handles: no test needed.
+            if neighbours.len() >= change_test::MIN_OBSOLETE
+                && self.changed_around(x, success, m, recent_from)
+            {
                 for nb in &neighbours {
                     self.delete(nb.slot);
                 }

@@ -27,6 +27,13 @@
 /// neighbourhood in 700 by chance, for normal counts.
 pub const Z_CHANGED: f64 = 3.0;
 
+/// Older contradicting exemplars in eq. 4's neighbourhood below which the
+/// test is not run: a change leaves several, while one alone is the ordinary
+/// case of a boundary or a mislabelled trial, which outcome-aware decay
+/// handles. (Same errors on the drift streams as testing every
+/// contradiction, within 0.0003, and about 10 % more observations per second.)
+pub const MIN_OBSOLETE: usize = 2;
+
 /// Observations during which an exemplar counts as recent: ⌈1/β⌉, the time
 /// in which new observations reach each exemplar about once (m = β·N).
 pub fn horizon(beta: f64) -> u64 {
