@@ -314,8 +314,9 @@ pub fn squared_distance(a: &[f64], b: &[f64]) -> f64 {
 }
 
 /// Median split on the widest dimension, or `None` when all points coincide.
-/// Returns (dim, threshold, number of slots moved left).
-fn median_split(points: &impl Points, slots: &mut [u32]) -> Option<(usize, f64, usize)> {
+/// Returns (dim, threshold, number of slots moved left): those left are
+/// below the threshold, the others at or above it.
+pub(crate) fn median_split(points: &impl Points, slots: &mut [u32]) -> Option<(usize, f64, usize)> {
     let dims = points.dims();
     let mut lower = vec![f64::INFINITY; dims];
     let mut upper = vec![f64::NEG_INFINITY; dims];

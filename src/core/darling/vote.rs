@@ -12,12 +12,13 @@
 //! its nearest exemplars smooths label noise without blurring a boundary
 //! that the store resolves.
 //!
-//! The exemplars are kept in a static k-D tree (median splits on the widest
-//! spread, buckets of at most [`BUCKET`]); the search is exact, with ties in
+//! The exemplars are kept in a static k-D tree (the store index's median
+//! split on the widest spread, buckets of at most [`BUCKET`]); the search is exact, with ties in
 //! distance broken by position in the training set, so every answer is a
 //! function of the store alone.
 
 use crate::core::exemplar::TrainingSet;
+use crate::core::neighbours::{Points, median_split, squared_distance};
 
 /// Exemplars that vote on each answer; odd, so a full vote never ties.
 pub const NEIGHBOURS: usize = 9;
@@ -77,18 +78,17 @@ impl Vote {
             start: offset as u32,
             end: (offset + order.len()) as u32,
         });
-        let Some(dim) = (order.len() > BUCKET).then(|| widest(set, order)).flatten() else {
+        let split = if order.len() > BUCKET {
+            median_split(&Positions(set), order)
+        } else {
+            None
+        };
+        let Some((dim, at, n_left)) = split else {
             return id;
         };
-        let mid = order.len() / 2;
-        order.select_nth_unstable_by(mid, |&a, &b| {
-            let (va, vb) = (set.coordinate(a as usize, dim), set.coordinate(b as usize, dim));
-            va.total_cmp(&vb).then(a.cmp(&b))
-        });
-        let at = set.coordinate(order[mid] as usize, dim);
-        let (l, r) = order.split_at_mut(mid);
+        let (l, r) = order.split_at_mut(n_left);
         let left = self.split(set, l, offset);
-        let right = self.split(set, r, offset + mid);
+        let right = self.split(set, r, offset + n_left);
         self.nodes[id as usize] = VNode::Split {
             dim: dim as u32,
             at,
@@ -134,7 +134,7 @@ impl Vote {
                 let dims = if D == 0 { self.dims } else { D };
                 let points = self.points[start * dims..end * dims].chunks_exact(dims);
                 for (x, &(order, success)) in points.zip(&self.meta[start..end]) {
-                    let d2: f64 = x.iter().zip(&q[..dims]).map(|(a, b)| (a - b) * (a - b)).sum();
+                    let d2 = squared_distance(x, &q[..dims]);
                     if d2 <= best.bound() {
                         best.offer(Candidate { d2, order, success });
                     }
@@ -157,21 +157,19 @@ impl Vote {
     }
 }
 
-/// The dimension of widest spread among `order`, or `None` when all coincide.
-fn widest(set: &TrainingSet, order: &[u32]) -> Option<usize> {
-    let spread = |d: usize| {
-        let (lo, hi) = order
-            .iter()
-            .fold((f64::INFINITY, f64::NEG_INFINITY), |(lo, hi), &i| {
-                let v = set.coordinate(i as usize, d);
-                (lo.min(v), hi.max(v))
-            });
-        hi - lo
-    };
-    let (dim, width) = (0..set.dims())
-        .map(|d| (d, spread(d)))
-        .fold((0, f64::NEG_INFINITY), |b, c| if c.1 > b.1 { c } else { b });
-    (width > 0.0).then_some(dim)
+/// A training set seen as points indexed by position, for [`median_split`].
+struct Positions<'a>(&'a TrainingSet);
+
+impl Points for Positions<'_> {
+    fn dims(&self) -> usize {
+        self.0.dims()
+    }
+    fn point(&self, slot: u32) -> &[f64] {
+        self.0.location(slot as usize)
+    }
+    fn id(&self, slot: u32) -> u64 {
+        u64::from(slot)
+    }
 }
 
 #[derive(Debug, Clone, Copy, Default)]
@@ -225,15 +223,7 @@ mod tests {
 
     fn brute_force(set: &TrainingSet, q: &[f64]) -> Option<bool> {
         let mut all: Vec<(f64, usize)> = (0..set.len())
-            .map(|i| {
-                let d2 = set
-                    .location(i)
-                    .iter()
-                    .zip(q)
-                    .map(|(a, b)| (a - b) * (a - b))
-                    .sum();
-                (d2, i)
-            })
+            .map(|i| (squared_distance(set.location(i), q), i))
             .collect();
         all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
         let voters = &all[..all.len().min(NEIGHBOURS)];
