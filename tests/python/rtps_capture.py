@@ -156,12 +156,15 @@ class Capture:
         that passes it, in the order the samples went out. The reader's whole
         part: a RustDDS reader acknowledges DATA on its own, without waiting
         for a HEARTBEAT (VENDORED.md)."""
+        by_writer = {}  # writer GUID -> [(time, base)] of the reader vendor's ACKNACKs, in capture order
+        for t, reader, writer, base in self.acknacks:
+            if reader.startswith(reader_vendor):
+                by_writer.setdefault(writer, []).append((t, base))
         parts = []
         for (writer, sn), sent in sorted(self.samples.items(), key=lambda kv: kv[1]):
             if not writer.startswith(writer_vendor):
                 continue
-            acked = next((t for t, reader, w, base in self.acknacks
-                          if w == writer and base > sn and t >= sent and reader.startswith(reader_vendor)), None)
+            acked = next((t for t, base in by_writer.get(writer, ()) if base > sn and t >= sent), None)
             if acked is not None:
                 parts.append((acked - sent) / 1e9)
         return parts

@@ -14,21 +14,14 @@ started there).
 import os
 import pathlib
 import statistics
-import subprocess
 import sys
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 from rtps_capture import Capture  # noqa: E402
-from test_fresh_peers import FRESH_CLIENT, acked_publisher  # noqa: E402
+from test_fresh_peers import acked_publisher, first_call  # noqa: E402
 
 SLOW = 0.100
-
-
-def first_call(service):
-    out = subprocess.run([sys.executable, "-c", FRESH_CLIENT, service], env=os.environ, check=True,
-                         timeout=60, capture_output=True, text=True)
-    return float(out.stdout.strip().splitlines()[-1])
 
 
 def line(name, times):
@@ -43,8 +36,8 @@ def main(calls, publishers):
     wire = Capture().start()
     try:
         for _ in range(calls):
-            ours.append(first_call("/grasp_feasibility"))
-            reference.append(first_call("/bench/grasp_feasibility"))
+            ours.append(first_call("/grasp_feasibility", os.environ))
+            reference.append(first_call("/bench/grasp_feasibility", os.environ))
     finally:
         wire.stop()
     print(line("first call, feasibility_node", ours))
