@@ -176,13 +176,11 @@ fn judge(
 
 #[test]
 fn query() {
-    let states: Vec<_> = [Variant::Paper, Variant::Improved]
-        .map(|v| {
-            let state = RefCell::new(trained(v));
-            let before = Snapshot::of(&state.borrow());
-            (state, before)
-        })
-        .into();
+    let states = [Variant::Paper, Variant::Improved].map(|v| {
+        let state = RefCell::new(trained(v));
+        let before = Snapshot::of(&state.borrow());
+        (state, before)
+    });
     fuzz("query", input(), |input| {
         for (state, before) in &states {
             match &input {
