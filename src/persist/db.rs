@@ -348,7 +348,7 @@ impl StateDb {
             .map_err(self.err("cannot read the snapshots"))?;
         for row in rows {
             let (seq, version, body, crc) = row.map_err(self.err("cannot read a snapshot"))?;
-            let snapshot = if version != i64::from(SNAPSHOT_VERSION) {
+            let snapshot = if !super::snapshot::readable_version(version) {
                 Err(super::snapshot::unreadable_version(version))
             } else if i64::from(crc32fast::hash(&body)) != crc {
                 Err("checksum mismatch".into())

@@ -8,23 +8,37 @@ use crate::core::forgetting::StoreParts;
 
 /// Format version of [`Snapshot::encode`]; bumped on any layout change.
 ///
-/// Version 2 added each store's recently-reached state (the improved
-/// variant's neighbourhood count). Version 1 snapshots are not read: a
-/// store restored without that state continues differently from the
-/// journal under `variant = improved`, so the journal (after an older
-/// version-2 snapshot, or from the start) is replayed instead, once, and
-/// the next snapshot is written in this version.
-pub const SNAPSHOT_VERSION: u32 = 2;
+/// Version 3 stores each source's seen trial ids as runs of consecutive ids
+/// (a robot numbering its trials 1, 2, 3, ... costs 16 bytes instead of 8 per
+/// id); version 2, a list of ids, is still read. Version 2 added each
+/// store's recently-reached state (the improved variant's neighbourhood
+/// count). Version 1 snapshots are not read: a store restored without that
+/// state continues differently from the journal under `variant = improved`,
+/// so the journal (after an older readable snapshot, or from the start) is
+/// replayed instead, once, and the next snapshot is written in this version.
+pub const SNAPSHOT_VERSION: u32 = 3;
+
+/// Oldest format version [`Snapshot::decode`] reads.
+pub const OLDEST_READABLE_VERSION: u32 = 2;
+
+/// Whether [`Snapshot::decode`] reads format `version`.
+pub fn readable_version(version: i64) -> bool {
+    (i64::from(OLDEST_READABLE_VERSION)..=i64::from(SNAPSHOT_VERSION)).contains(&version)
+}
 
 /// Why a snapshot of another format version is passed over.
 pub fn unreadable_version(version: i64) -> String {
-    if version < i64::from(SNAPSHOT_VERSION) {
+    if version < i64::from(OLDEST_READABLE_VERSION) {
         format!(
-            "format version {version} is from an older program (this one reads {SNAPSHOT_VERSION}: \
-             version 1 lacks the recently-reached exemplars of the improved variant)"
+            "format version {version} is from an older program (this one reads \
+             {OLDEST_READABLE_VERSION} to {SNAPSHOT_VERSION}: version 1 lacks the recently-reached \
+             exemplars of the improved variant)"
         )
     } else {
-        format!("format version {version} is from a newer program, this one reads {SNAPSHOT_VERSION}")
+        format!(
+            "format version {version} is from a newer program, this one reads \
+             {OLDEST_READABLE_VERSION} to {SNAPSHOT_VERSION}"
+        )
     }
 }
 const MAGIC: &[u8; 8] = b"DGSNAP\r\n";
@@ -49,8 +63,9 @@ pub struct SourceIds {
     pub source: String,
     /// Ids at or below this count as seen (the window moved past them).
     pub floor: Option<u64>,
-    /// Ids seen above the floor, ascending.
-    pub seen: Vec<u64>,
+    /// Ids seen above the floor, as runs `(first, last)` of consecutive ids:
+    /// ascending, disjoint and not adjacent.
+    pub seen: Vec<(u64, u64)>,
 }
 
 /// The learned state after journal entry `seq`.
@@ -90,8 +105,9 @@ impl Snapshot {
             e.u8(u8::from(s.floor.is_some()));
             e.u64(s.floor.unwrap_or(0));
             e.len(s.seen.len());
-            for &id in &s.seen {
-                e.u64(id);
+            for &(first, last) in &s.seen {
+                e.u64(first);
+                e.u64(last);
             }
         }
         e.buf
@@ -107,7 +123,7 @@ impl Snapshot {
             d.u8()?;
         }
         let version = d.u32()?;
-        if version != SNAPSHOT_VERSION {
+        if !readable_version(i64::from(version)) {
             return Err(unreadable_version(i64::from(version)));
         }
         let seq = d.u64()?;
@@ -127,8 +143,17 @@ impl Snapshot {
             let source = d.str()?;
             let has_floor = d.bool()?;
             let floor = d.u64()?;
-            let n = d.len(8)?;
-            let seen = (0..n).map(|_| d.u64()).collect::<Result<_, _>>()?;
+            let seen = if version == 2 {
+                let n = d.len(8)?;
+                runs_of((0..n).map(|_| d.u64()).collect::<Result<_, _>>()?)
+            } else {
+                let n = d.len(16)?;
+                let runs: Vec<(u64, u64)> = (0..n)
+                    .map(|_| Ok((d.u64()?, d.u64()?)))
+                    .collect::<Result<_, String>>()?;
+                check_runs(&runs).map_err(|e| format!("source '{source}': {e}"))?;
+                runs
+            };
             sources.push(SourceIds {
                 source,
                 floor: has_floor.then_some(floor),
@@ -146,6 +171,38 @@ impl Snapshot {
             sources,
         })
     }
+}
+
+/// Runs of consecutive ids of `ids` (a version 2 list), ascending.
+fn runs_of(mut ids: Vec<u64>) -> Vec<(u64, u64)> {
+    ids.sort_unstable();
+    ids.dedup();
+    let mut runs: Vec<(u64, u64)> = Vec::new();
+    for id in ids {
+        match runs.last_mut() {
+            Some((_, last)) if last.checked_add(1) == Some(id) => *last = id,
+            _ => runs.push((id, id)),
+        }
+    }
+    runs
+}
+
+/// Checks that runs are well formed: each `first <= last`, ascending,
+/// disjoint and not adjacent (as [`Snapshot::encode`] writes them).
+pub fn check_runs(runs: &[(u64, u64)]) -> Result<(), String> {
+    let mut previous: Option<u64> = None;
+    for &(first, last) in runs {
+        if first > last {
+            return Err(format!(
+                "a run of trial ids ends ({last}) before it starts ({first})"
+            ));
+        }
+        if previous.is_some_and(|p| p.checked_add(1).is_none_or(|next| first <= next)) {
+            return Err(format!("trial-id runs out of order or adjacent at {first}"));
+        }
+        previous = Some(last);
+    }
+    Ok(())
 }
 
 fn encode_store(e: &mut Encoder, s: &StoreParts) {
@@ -201,4 +258,86 @@ fn decode_store(d: &mut Decoder<'_>) -> Result<StoreParts, String> {
         s.free.push(d.u32()?);
     }
     Ok(s)
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    fn snapshot(sources: Vec<SourceIds>) -> Snapshot {
+        Snapshot {
+            seq: 7,
+            params: LearnerValidParams::default(),
+            accepted: 12,
+            maps: Vec::new(),
+            sources,
+        }
+    }
+
+    fn source(floor: Option<u64>, seen: Vec<(u64, u64)>) -> SourceIds {
+        SourceIds {
+            source: "robot_a".into(),
+            floor,
+            seen,
+        }
+    }
+
+    #[test]
+    fn runs_round_trip() {
+        let s = snapshot(vec![source(
+            Some(3),
+            vec![(5, 5), (7, 100_006), (u64::MAX, u64::MAX)],
+        )]);
+        assert_eq!(Snapshot::decode(&s.encode()), Ok(s));
+    }
+
+    #[test]
+    fn a_version_2_list_of_ids_is_read_as_runs() {
+        // Version 3 without sources ends in the source count (8 bytes);
+        // a version 2 body is the same up to there, then lists single ids.
+        let mut body = snapshot(Vec::new()).encode();
+        body.truncate(body.len() - 8);
+        body[8..12].copy_from_slice(&2u32.to_le_bytes());
+        let mut e = Encoder::default();
+        e.len(1);
+        e.str("robot_a");
+        e.u8(1);
+        e.u64(3);
+        let ids = [9u64, 5, 6, 7, 7, 12];
+        e.len(ids.len());
+        for id in ids {
+            e.u64(id);
+        }
+        body.extend_from_slice(&e.buf);
+        let decoded = Snapshot::decode(&body).expect("version 2 is read");
+        assert_eq!(
+            decoded.sources,
+            vec![source(Some(3), vec![(5, 7), (9, 9), (12, 12)])]
+        );
+    }
+
+    #[test]
+    fn malformed_runs_are_refused_with_a_reason() {
+        for (runs, says) in [
+            (vec![(9, 5)], "ends (5) before it starts (9)"),
+            (vec![(5, 9), (10, 12)], "out of order or adjacent at 10"),
+            (vec![(5, 9), (2, 3)], "out of order or adjacent at 2"),
+            (
+                vec![(u64::MAX, u64::MAX), (0, 0)],
+                "out of order or adjacent at 0",
+            ),
+        ] {
+            let err =
+                Snapshot::decode(&snapshot(vec![source(None, runs.clone())]).encode()).expect_err("refused");
+            assert!(err.contains(says) && err.contains("robot_a"), "{runs:?}: {err}");
+        }
+    }
+
+    #[test]
+    fn versions_outside_2_to_3_are_passed_over_with_the_reason() {
+        assert!(unreadable_version(1).contains("older program"));
+        assert!(unreadable_version(4).contains("newer program"));
+        assert!(readable_version(2) && readable_version(3));
+        assert!(!readable_version(1) && !readable_version(4));
+    }
 }

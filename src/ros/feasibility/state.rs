@@ -12,7 +12,7 @@ mod durable;
 pub use durable::Admitted;
 
 use crate::gripper::{OBJECT_DESCRIPTION, selection_map_specs};
-use crate::persist::OutcomeRecord;
+use crate::persist::{OutcomeRecord, snapshot};
 use crate::ros::msgs::{GraspCandidate, GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
 
 /// Why an outcome was rejected. Each reason has its own counter.
@@ -197,6 +197,35 @@ impl TrialIds {
         true
     }
 
+    /// The ids of a snapshot: `floor` and the runs above it, well formed
+    /// ([`snapshot::check_runs`]), at most a window's worth.
+    fn restore(floor: Option<u64>, runs: &[(u64, u64)]) -> Result<Self, String> {
+        snapshot::check_runs(runs)?;
+        if let (Some(f), Some(&(first, _))) = (floor, runs.first())
+            && first <= f
+        {
+            return Err(format!("trial id {first} is at or below the floor {f}"));
+        }
+        let mut ids = Self {
+            floor,
+            ..Self::default()
+        };
+        for &(first, last) in runs {
+            let count = usize::try_from(last - first)
+                .ok()
+                .and_then(|c| c.checked_add(1))
+                .filter(|&c| c <= Self::WINDOW - ids.seen.len())
+                .ok_or_else(|| {
+                    format!(
+                        "the run {first}..={last} overfills the window of {}",
+                        Self::WINDOW
+                    )
+                })?;
+            ids.seen.push_run(first, last, count);
+        }
+        Ok(ids)
+    }
+
     /// Ids committed (in the window or below its floor).
     fn has_committed(&self) -> bool {
         self.floor.is_some() || !self.seen.is_empty()
@@ -278,16 +307,21 @@ impl IdRuns {
     }
 
     /// Every id, ascending.
+    #[cfg(test)]
     fn iter(&self) -> impl Iterator<Item = u64> + '_ {
         self.runs.iter().flat_map(|(&first, &last)| first..=last)
     }
-}
 
-impl Extend<u64> for IdRuns {
-    fn extend<I: IntoIterator<Item = u64>>(&mut self, ids: I) {
-        for id in ids {
-            self.insert(id);
-        }
+    /// The runs `(first, last)`, ascending.
+    fn runs(&self) -> impl Iterator<Item = (u64, u64)> + '_ {
+        self.runs.iter().map(|(&first, &last)| (first, last))
+    }
+
+    /// Appends the run `first..=last` of `count` ids, which lies above every
+    /// run held and is not adjacent to the last (the caller checked).
+    fn push_run(&mut self, first: u64, last: u64, count: usize) {
+        self.runs.insert(first, last);
+        self.len += count;
     }
 }
 
@@ -757,8 +791,35 @@ mod tests {
         assert!(runs.iter().eq(set.iter().copied()));
         assert!(runs.runs.len() < set.len() / 2, "{} runs", runs.runs.len());
         let mut back = IdRuns::default();
-        back.extend(runs.iter());
+        for id in runs.iter() {
+            back.insert(id);
+        }
         assert_eq!(back, runs);
+    }
+
+    #[test]
+    fn trial_ids_restore_from_their_runs_and_refuse_impossible_ones() {
+        let mut ids = TrialIds::default();
+        for id in (1..=150_000u64).filter(|id| id % 1000 != 0) {
+            ids.reserve(id);
+            ids.commit(id);
+        }
+        let runs: Vec<(u64, u64)> = ids.seen.runs().collect();
+        let back = TrialIds::restore(ids.floor, &runs).expect("a window's runs");
+        assert_eq!((back.floor, &back.seen), (ids.floor, &ids.seen));
+        assert_eq!(back.seen.len(), TrialIds::WINDOW);
+        let floor = ids.floor;
+        for (floor, runs) in [
+            (floor, vec![(1, 5)]),
+            (None, vec![(5, 9), (10, 12)]),
+            (None, vec![(5, 9), (2, 3)]),
+            (None, vec![(9, 5)]),
+            (None, vec![(0, TrialIds::WINDOW as u64)]),
+            (None, vec![(0, u64::MAX)]),
+            (Some(u64::MAX), vec![(0, 0)]),
+        ] {
+            assert!(TrialIds::restore(floor, &runs).is_err(), "{floor:?} {runs:?}");
+        }
     }
 
     #[test]

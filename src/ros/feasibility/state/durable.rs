@@ -108,7 +108,7 @@ impl FeasibilityState {
             .map(|(source, ids)| SourceIds {
                 source: source.clone(),
                 floor: ids.floor,
-                seen: ids.seen.iter().collect(),
+                seen: ids.seen.runs().collect(),
             })
             .collect();
         sources.sort_by(|a, b| a.source.cmp(&b.source));
@@ -162,11 +162,8 @@ impl FeasibilityState {
                 .map_err(|e| format!("map {}/{}: {e}", saved.orientation, saved.approach))?;
         }
         for s in &snapshot.sources {
-            let mut ids = TrialIds {
-                floor: s.floor,
-                ..TrialIds::default()
-            };
-            ids.seen.extend(s.seen.iter().copied());
+            let ids =
+                TrialIds::restore(s.floor, &s.seen).map_err(|e| format!("source '{}': {e}", s.source))?;
             state.trial_ids.insert(s.source.clone(), ids);
         }
         state.counters.accepted = snapshot.accepted;
