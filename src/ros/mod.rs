@@ -5,6 +5,7 @@
 //! installation needed).
 
 pub mod args;
+pub mod background;
 pub mod feasibility;
 pub mod gripper_sim;
 pub mod msgs;

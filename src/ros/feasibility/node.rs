@@ -7,14 +7,18 @@
 //! an `await`. Tree rebuilds and map-image renders are the heavy work; they
 //! run on tokio's blocking pool (builds at most [`MAX_PARALLEL_BUILDS`] at a
 //! time) while the previous tree keeps answering (the paper's §4 interleaved
-//! schedule), so a query never waits for either. Images and /diagnostics go
-//! out only while a reader is matched ([`crate::ros::readers`] says why).
+//! schedule), so a query never waits for either; their threads run at
+//! background priority ([`crate::ros::background`]). The loop takes a
+//! waiting call before anything else and learns committed entries a few at
+//! a time (`LEARN_PER_TURN`), so a call waits for at most a few
+//! observations' forgetting. Images and /diagnostics go out only while a
+//! reader is matched ([`crate::ros::readers`] says why).
 
-use std::{cell::RefCell, rc::Rc, sync::Arc, time::Instant};
+use std::{cell::RefCell, collections::VecDeque, rc::Rc, sync::Arc, time::Instant};
 
 use anyhow::anyhow;
 use futures::StreamExt;
-use ros2_client::{ParameterValue, Publisher, ServiceMapping};
+use ros2_client::{ParameterValue, Publisher, RmwRequestId, ServiceMapping};
 use tokio::sync::{Semaphore, mpsc};
 
 use super::{
@@ -59,7 +63,16 @@ struct Shared {
     image_state: RefCell<Vec<ImageState>>,
     jobs: mpsc::UnboundedSender<RebuildJob>,
     durable: RefCell<Durability>,
+    /// Committed entries not learned yet, in commit order ([`Shared::learn_some`]).
+    committed: RefCell<VecDeque<(u64, Entry)>>,
 }
+
+/// Committed entries learned per turn of the node's loop. A commit can land
+/// hundreds of entries at once (as many as arrived during the previous
+/// fsync); learned in one go they would hold every call that arrives
+/// meanwhile for milliseconds, so they are learned a few at a time, with
+/// the loop answering calls in between (about 20 µs of forgetting each).
+const LEARN_PER_TURN: usize = 16;
 
 /// Whether a map's image needs publishing, and whether one is being rendered.
 #[derive(Debug, Clone, Copy, Default)]
@@ -97,6 +110,7 @@ impl Shared {
             let shared = Rc::clone(self);
             tokio::task::spawn_local(async move {
                 let rendered = tokio::task::spawn_blocking(move || {
+                    crate::ros::background::enter();
                     image::render_tree(
                         &orientation,
                         &approach,
@@ -196,12 +210,27 @@ impl Shared {
         }
     }
 
-    /// Learns committed entries in commit order, then snapshots when due.
+    /// Queues committed entries for learning, and learns the first few.
     fn apply(&self, batch: Vec<(u64, Entry)>) {
-        for (seq, entry) in &batch {
-            let jobs = self.state.borrow_mut().apply_committed(entry);
+        self.committed.borrow_mut().extend(batch);
+        self.learn_some();
+    }
+
+    /// Whether committed entries wait to be learned.
+    fn learning_due(&self) -> bool {
+        !self.committed.borrow().is_empty()
+    }
+
+    /// Learns up to [`LEARN_PER_TURN`] committed entries in commit order,
+    /// then snapshots when due.
+    fn learn_some(&self) {
+        for _ in 0..LEARN_PER_TURN {
+            let Some((seq, entry)) = self.committed.borrow_mut().pop_front() else {
+                break;
+            };
+            let jobs = self.state.borrow_mut().apply_committed(&entry);
             self.dispatch(jobs);
-            self.durable.borrow_mut().applied = *seq;
+            self.durable.borrow_mut().applied = seq;
         }
         self.durable
             .borrow_mut()
@@ -237,6 +266,9 @@ impl Shared {
                 Ok(Some(d)) => self.on_done(d)?,
                 _ => return Err(anyhow!("the state writer stopped before the last commit")),
             }
+        }
+        while self.learning_due() {
+            self.learn_some();
         }
         let mut d = self.durable.borrow_mut();
         d.snapshot_due(&self.state.borrow(), true);
@@ -329,6 +361,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         images,
         jobs: jobs_tx,
         durable: RefCell::new(opened.durability),
+        committed: RefCell::new(VecDeque::new()),
     });
     shared.flush();
     let readers = ReaderWatch::new(&node);
@@ -364,55 +397,17 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     tokio::pin!(shutdown);
     loop {
         tokio::select! {
+            // Answers first: a call waits for no outcome that arrived with it.
+            biased;
             () = &mut shutdown => break,
-            Some(d) = done.recv() => shared.on_done(d)?,
-            Some(r) = outcomes.next() => match r {
-                Ok((outcome, _info)) => on_outcome(&shared, &outcome),
-                Err(e) => {
-                    let n = {
-                        let mut st = shared.state.borrow_mut();
-                        let n = st.counters.rejected.entry("malformed").or_default();
-                        *n += 1;
-                        *n
-                    };
-                    if should_log(n) {
-                        log::warn!("rejected a malformed grasp outcome (#{n}): {e:?}");
-                    }
-                }
-            },
             Some(r) = requests.next() => match r {
-                Ok((id, req)) => {
-                    let received = Instant::now();
-                    let response = shared.state.borrow_mut().query(&req);
-                    if response.status != GraspFeasibilityResponse::STATUS_OK {
-                        log::warn!("feasibility request refused: {}", response.message);
-                    }
-                    if gate.is_ready(id) {
-                        // Known client: answer inline, without a task hop.
-                        if let Err(e) = server.async_send_response(id, response).await {
-                            log::warn!("cannot send a feasibility response: {e:?}");
-                        }
-                        continue;
-                    }
-                    let server = Rc::clone(&server);
-                    let gate = gate.clone();
-                    tokio::task::spawn_local(async move {
-                        let waited = gate.wait(id).await;
-                        if let Err(e) = server.async_send_response(id, response).await {
-                            log::warn!("cannot send a feasibility response: {e:?}");
-                        }
-                        log::debug!(
-                            "feasibility request {} answered in {:?} (waited {waited:?} for the reply reader)",
-                            id.sequence_number,
-                            received.elapsed()
-                        );
-                    });
-                }
+                Ok((id, req)) => answer(&shared, &server, &gate, id, &req).await,
                 Err(e) => {
                     shared.state.borrow_mut().counters.queries_bad += 1;
                     log::warn!("malformed feasibility request: {e:?}");
                 }
             },
+            Some(d) = done.recv() => shared.on_done(d)?,
             _ = tick.tick() => {
                 let changes = readers.changes();
                 for (p, has) in shared.images.iter().zip(image_readers.iter_mut()) {
@@ -429,6 +424,23 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
                     log::warn!("cannot publish /diagnostics: {e:?}");
                 }
             }
+            // Learning before new outcomes, so the backlog of committed
+            // entries never grows without bound under a flood.
+            () = std::future::ready(()), if shared.learning_due() => shared.learn_some(),
+            Some(r) = outcomes.next() => match r {
+                Ok((outcome, _info)) => on_outcome(&shared, &outcome),
+                Err(e) => {
+                    let n = {
+                        let mut st = shared.state.borrow_mut();
+                        let n = st.counters.rejected.entry("malformed").or_default();
+                        *n += 1;
+                        *n
+                    };
+                    if should_log(n) {
+                        log::warn!("rejected a malformed grasp outcome (#{n}): {e:?}");
+                    }
+                }
+            },
         }
     }
     log::info!("shutting down");
@@ -450,6 +462,42 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     drop(node);
     drop(context);
     Ok(())
+}
+
+/// Answers one feasibility call: inline to a known client, otherwise once
+/// its reply reader is matched ([`ReplyGate`]), without holding the loop.
+async fn answer(
+    shared: &Rc<Shared>,
+    server: &Rc<ros2_client::Server<GraspFeasibilityRequest, GraspFeasibilityResponse>>,
+    gate: &ReplyGate,
+    id: RmwRequestId,
+    req: &GraspFeasibilityRequest,
+) {
+    let received = Instant::now();
+    let response = shared.state.borrow_mut().query(req);
+    if response.status != GraspFeasibilityResponse::STATUS_OK {
+        log::warn!("feasibility request refused: {}", response.message);
+    }
+    if gate.is_ready(id) {
+        // Known client: answer inline, without a task hop.
+        if let Err(e) = server.async_send_response(id, response).await {
+            log::warn!("cannot send a feasibility response: {e:?}");
+        }
+        return;
+    }
+    let server = Rc::clone(server);
+    let gate = gate.clone();
+    tokio::task::spawn_local(async move {
+        let waited = gate.wait(id).await;
+        if let Err(e) = server.async_send_response(id, response).await {
+            log::warn!("cannot send a feasibility response: {e:?}");
+        }
+        log::debug!(
+            "feasibility request {} answered in {:?} (waited {waited:?} for the reply reader)",
+            id.sequence_number,
+            received.elapsed()
+        );
+    });
 }
 
 fn should_log(count: u64) -> bool {
@@ -491,6 +539,7 @@ async fn rebuilder(shared: Rc<Shared>, mut jobs: mpsc::UnboundedReceiver<Rebuild
         let shared = Rc::clone(&shared);
         tokio::task::spawn_local(async move {
             let built = tokio::task::spawn_blocking(move || {
+                crate::ros::background::enter();
                 let start = Instant::now();
                 let (map, tree) = job.build();
                 (map, tree, start.elapsed().as_secs_f64())
