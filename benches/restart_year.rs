@@ -222,7 +222,7 @@ fn build(dir: &Path, outcomes: u64) -> Result<u64> {
     if db.last_seq()? != 0 {
         return Err(format!("{}: holds another journal; remove it first", db.path().display()).into());
     }
-    let mut pending = Pending::after(0);
+    let mut pending = Pending::after(0, std::time::Duration::ZERO);
     pending.push(Entry::Params(params));
     let (mut applied, mut last_snapshot, mut snapshots) = (0, 0, 0);
     let started = Instant::now();
@@ -234,7 +234,9 @@ fn build(dir: &Path, outcomes: u64) -> Result<u64> {
             let admitted = state.admit(&outcome).map_err(|r| format!("trial {sent}: {r}"))?;
             pending.push(Entry::Outcome(admitted));
         }
-        let batch = pending.take_batch().expect("nothing in flight");
+        let batch = pending
+            .take_batch_now(std::time::Instant::now())
+            .expect("nothing in flight");
         db.append(&batch)?;
         pending.landed();
         for (seq, entry) in &batch {

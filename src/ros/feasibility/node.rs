@@ -26,7 +26,7 @@ use super::{
     params::{self, LEARNING},
     persistence::{self, Durability},
     state::{FeasibilityState, RebuildJob},
-    writer::Done,
+    writer::{Batch, Done, Pending},
 };
 use crate::persist::Entry;
 use crate::ros::{
@@ -188,14 +188,19 @@ impl Shared {
         self.flush();
     }
 
-    /// Sends the waiting entries to the writer when it is idle, or, without
-    /// persistence, learns them at once.
+    /// Sends the waiting entries to the writer when it is idle and the
+    /// commit interval has passed, or, without persistence, learns them at once.
     fn flush(&self) {
+        self.flush_with(Pending::take_batch);
+    }
+
+    /// [`flush`](Self::flush), taking the batch with `take`.
+    fn flush_with(&self, take: fn(&mut Pending, Instant) -> Option<Batch>) {
         let in_memory = {
             let mut d = self.durable.borrow_mut();
             match &d.writer {
                 Some(_) => {
-                    if let Some(batch) = d.pending.take_batch()
+                    if let Some(batch) = take(&mut d.pending, Instant::now())
                         && let Some(w) = &d.writer
                     {
                         w.commit(batch);
@@ -258,12 +263,20 @@ impl Shared {
         }
     }
 
+    /// When the waiting entries go to the writer, if they wait for the commit interval.
+    fn commit_deferred_until(&self) -> Option<Instant> {
+        self.durable.borrow().pending.deferred_until()
+    }
+
     /// Commits what is waiting and writes a last snapshot (clean shutdown).
     async fn drain(&self, done: &mut mpsc::UnboundedReceiver<Done>) -> anyhow::Result<()> {
-        self.flush();
+        self.flush_with(Pending::take_batch_now);
         while !self.durable.borrow().pending.is_idle() {
             match tokio::time::timeout(std::time::Duration::from_secs(10), done.recv()).await {
-                Ok(Some(d)) => self.on_done(d)?,
+                Ok(Some(d)) => {
+                    self.on_done(d)?;
+                    self.flush_with(Pending::take_batch_now);
+                }
                 _ => return Err(anyhow!("the state writer stopped before the last commit")),
             }
         }
@@ -396,6 +409,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     let shutdown = runtime::shutdown_signal();
     tokio::pin!(shutdown);
     loop {
+        let commit_at = shared.commit_deferred_until();
         tokio::select! {
             // Answers first: a call waits for no outcome that arrived with it.
             biased;
@@ -408,6 +422,8 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
                 }
             },
             Some(d) = done.recv() => shared.on_done(d)?,
+            () = tokio::time::sleep_until(commit_at.unwrap_or_else(Instant::now).into()),
+                if commit_at.is_some() => shared.flush(),
             _ = tick.tick() => {
                 let changes = readers.changes();
                 for (p, has) in shared.images.iter().zip(image_readers.iter_mut()) {

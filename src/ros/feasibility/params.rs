@@ -201,6 +201,15 @@ pub fn specs() -> Vec<ParamSpec> {
             default: ParameterValue::Integer(50_000),
         },
         ParamSpec {
+            name: "commit_interval",
+            description: "Least time in seconds from the start of one journal commit to the start of the \
+                          next: outcomes arriving meanwhile share one fsync; 0: commit as fast as the disk syncs",
+            constraints: "set at start-up only",
+            read_only: true,
+            range: Range::Double { from: 0.0, to: 1.0 },
+            default: ParameterValue::Double(DEFAULT_COMMIT_INTERVAL_S),
+        },
+        ParamSpec {
             name: "max_sources",
             description: "Sources (the GraspOutcome source names) whose trial ids are kept for duplicate \
                           detection; an outcome from a new source is refused once this many are known",
@@ -232,6 +241,17 @@ pub fn specs() -> Vec<ParamSpec> {
             default: ParameterValue::Integer(160),
         },
     ]
+}
+
+/// Default `commit_interval`: 10 ms, a hundred fsyncs a second at most,
+/// far below what a grasp trial takes and far above a fast disk's fsync.
+pub const DEFAULT_COMMIT_INTERVAL_S: f64 = 0.01;
+
+/// `commit_interval` as the writer takes it. The store checked its range
+/// (0 to 1 s) when it was set, so the conversion cannot fail.
+pub fn commit_interval(store: &ParamStore) -> std::time::Duration {
+    let s = store.f64("commit_interval").unwrap_or(DEFAULT_COMMIT_INTERVAL_S);
+    std::time::Duration::try_from_secs_f64(s).unwrap_or(std::time::Duration::ZERO)
 }
 
 /// `max_sources` as the state takes it. The store checked its range when

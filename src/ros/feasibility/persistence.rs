@@ -87,6 +87,7 @@ pub fn state_dir(store: &ParamStore, fqn: &str) -> Option<PathBuf> {
 /// as a change, so they apply from here on.
 pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyhow::Result<Opened> {
     let every = u64::try_from(store.i64("snapshot_every").unwrap_or(50_000)).unwrap_or(50_000);
+    let interval = super::params::commit_interval(store);
     let max_sources = super::params::max_sources(store).map_err(|e| anyhow!(e))?;
     let Some(dir) = state_dir(store, fqn) else {
         // No writer: the channel only ever reports that it is closed.
@@ -99,7 +100,7 @@ pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyho
             state,
             durability: Durability {
                 writer: None,
-                pending: Pending::after(0),
+                pending: Pending::after(0, interval),
                 applied: 0,
                 snapshot_every: every,
                 last_snapshot: 0,
@@ -133,7 +134,7 @@ pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyho
         restored.snapshot_seq.map_or("none".to_owned(), |s| s.to_string()),
         restored.replayed
     );
-    let mut pending = Pending::after(restored.seq);
+    let mut pending = Pending::after(restored.seq, interval);
     if restored.seq == 0 || restored.state.params() != &startup {
         pending.push(Entry::Params(startup));
     }
