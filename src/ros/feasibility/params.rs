@@ -243,9 +243,11 @@ pub fn specs() -> Vec<ParamSpec> {
     ]
 }
 
-/// Default `commit_interval`: 10 ms, a hundred fsyncs a second at most,
-/// far below what a grasp trial takes and far above a fast disk's fsync.
-pub const DEFAULT_COMMIT_INTERVAL_S: f64 = 0.01;
+/// Default `commit_interval`: 50 ms, twenty fsyncs a second at most. A
+/// grasp trial takes seconds, so an outcome learned 50 ms later changes
+/// nothing for the robot; in the soak test 10 ms still left the service's
+/// p99 above 1.2× idle in two of five runs, 50 ms in none of three.
+pub const DEFAULT_COMMIT_INTERVAL_S: f64 = 0.05;
 
 /// `commit_interval` as the writer takes it. The store checked its range
 /// (0 to 1 s) when it was set, so the conversion cannot fail.
