@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# The whole test suite: formatting, lints, every Rust test (unit, property,
+# The whole test suite: formatting, lints, the docs' links, every Rust test (unit, property,
 # paper-figure, oracle, ROS integration) and the real-client rclpy suite.
 #
 # Installs what the tests need first (system packages when missing, the
@@ -20,6 +20,8 @@ if [[ -z "${DARLING_TEST_IN_NETNS:-}" ]]; then
   cargo fmt --check
   echo "test: cargo clippy" >&2
   cargo clippy --all-targets --all-features -- -D warnings
+  echo "test: cargo doc (broken doc links are errors)" >&2
+  RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --all-features
   echo "test: building tests and binaries" >&2
   cargo build --bins
   # The fault tests stream 2,000 outcomes/s into the optimised node.

@@ -3,7 +3,7 @@
 //! Forgetting (eq. 3, 4) asks, for every observation, for the m stored
 //! exemplars nearest to it, while exemplars are inserted and deleted all the
 //! time. This is a bucketed k-D tree: inserts descend the split planes and
-//! append to a bucket (splitting a bucket that grows past [`BUCKET_MAX`]),
+//! append to a bucket (splitting a bucket that grows past `BUCKET_MAX`, 12),
 //! deletes remove from the bucket, and the whole index is rebuilt balanced
 //! once the changes since the last build exceed the number of points, which
 //! keeps the amortised cost per change logarithmic. Pruning only uses split

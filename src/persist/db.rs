@@ -302,7 +302,7 @@ impl StateDb {
         Ok(count)
     }
 
-    /// Stores a snapshot and drops all but the newest [`SNAPSHOTS_KEPT`].
+    /// Stores a snapshot and drops all but the newest `SNAPSHOTS_KEPT` (2).
     pub fn save_snapshot(&mut self, snapshot: &Snapshot) -> Result<(), PersistError> {
         let body = snapshot.encode();
         let crc = i64::from(crc32fast::hash(&body));

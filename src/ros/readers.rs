@@ -38,7 +38,7 @@ pub struct ReaderWatch {
 
 impl ReaderWatch {
     /// Starts following `node`'s graph events (its spinner must run; call
-    /// inside a `LocalSet`). The first [`Self::refresh`] checks every writer.
+    /// inside a `LocalSet`). The first [`Self::changes`] checks every writer.
     pub fn new(node: &Node) -> Self {
         let changes = Rc::new(Changes::default());
         changes.declared.set(true);

@@ -19,7 +19,7 @@ pub struct ExportArgs {
     /// State directory of a feasibility node (holding state.sqlite3); the node must be stopped.
     #[arg(long)]
     state_dir: PathBuf,
-    /// Where to write exemplars_<orientation>_<approach>.csv and journal.csv.
+    /// Where to write `exemplars_<orientation>_<approach>.csv` and journal.csv.
     #[arg(long)]
     out: PathBuf,
 }

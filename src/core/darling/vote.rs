@@ -13,7 +13,7 @@
 //! that the store resolves.
 //!
 //! The exemplars are kept in a static k-D tree (the store index's median
-//! split on the widest spread, buckets of at most [`BUCKET`]); the search is exact, with ties in
+//! split on the widest spread, buckets of at most `BUCKET`, 32); the search is exact, with ties in
 //! distance broken by position in the training set, so every answer is a
 //! function of the store alone.
 
