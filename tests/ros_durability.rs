@@ -551,6 +551,70 @@ fn kill_9_under_load_restores_exactly_and_loses_nothing() {
     });
 }
 
+/// A clean stop commits the entries still waiting for the commit interval:
+/// with `commit_interval` at its maximum (1 s) and outcomes streaming in,
+/// SIGINT finds entries waiting, and the journal must end with every entry
+/// the node had admitted.
+#[test]
+fn a_clean_stop_commits_what_waits_for_the_commit_interval() {
+    if !isolated("a_clean_stop_commits_what_waits_for_the_commit_interval") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let seen = Rc::new(Seen::default());
+        let mut t = TestNode::new(98);
+        let publisher = t.publisher();
+        t.follow_diagnostics(Rc::clone(&seen));
+        let node = Rc::new(t.node);
+        spawn_publisher(publisher, Rc::clone(&node), Rc::clone(&seen), "robot_c", 7);
+        let log = tmp.path().join("interval.log");
+        let args = ["-p", "commit_interval:=1.0"];
+        let mut learner = Learner::start_bin(&release_learner(), 98, &state, log, &args);
+        until(
+            "an acknowledged outcome",
+            Duration::from_secs(30),
+            || learner.log(),
+            || seen.acked.get() > 0,
+        )
+        .await;
+        tokio::time::sleep(Duration::from_millis(1500)).await;
+        let code = learner.interrupt();
+        seen.stop.set(true);
+        let log = learner.log();
+        assert_eq!(code, Some(0), "{log}");
+        let line = log
+            .lines()
+            .find(|l| l.contains("waiting entries before stopping"))
+            .unwrap_or_else(|| panic!("no drain line:\n{log}"));
+        let number_after = |key: &str| -> u64 {
+            let rest = &line[line.find(key).unwrap_or_else(|| panic!("{line}")) + key.len()..];
+            rest.split(|c: char| !c.is_ascii_digit())
+                .next()
+                .and_then(|n| n.parse().ok())
+                .unwrap_or_else(|| panic!("{line}"))
+        };
+        let waiting = number_after("committing ");
+        let admitted = number_after("entries up to ");
+        assert!(
+            waiting > 0,
+            "nothing waited at the stop, so nothing was tested: {line}"
+        );
+        let (_, outcomes, last) = check_restores_exactly(&state);
+        assert_eq!(
+            last, admitted,
+            "the journal ends at {last}, {admitted} were admitted: {line}"
+        );
+        assert!(
+            outcomes >= seen.acked.get(),
+            "{outcomes} committed, {} acknowledged",
+            seen.acked.get()
+        );
+        eprintln!("clean stop: {waiting} entries committed at the stop, journal at {last}");
+    });
+}
+
 fn learner_log(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap_or_default()
 }

@@ -270,6 +270,16 @@ impl Shared {
 
     /// Commits what is waiting and writes a last snapshot (clean shutdown).
     async fn drain(&self, done: &mut mpsc::UnboundedReceiver<Done>) -> anyhow::Result<()> {
+        {
+            let d = self.durable.borrow();
+            if d.writer.is_some() {
+                log::info!(
+                    "committing {} waiting entries before stopping (entries up to {} admitted)",
+                    d.pending.backlog(),
+                    d.pending.last_seq()
+                );
+            }
+        }
         self.flush_with(Pending::take_batch_now);
         while !self.durable.borrow().pending.is_idle() {
             match tokio::time::timeout(std::time::Duration::from_secs(10), done.recv()).await {
