@@ -289,6 +289,31 @@ impl TestNode {
     }
 }
 
+/// A test participant that follows /diagnostics and streams outcomes
+/// ([`spawn_publisher`]); start it inside [`run_local`], keep it alive
+/// while the test runs.
+struct Streaming {
+    seen: Rc<Seen>,
+    _node: Rc<Node>,
+    _context: Context,
+}
+
+impl Streaming {
+    fn start(domain: u16, source: &'static str, seed: u64) -> Streaming {
+        let seen = Rc::new(Seen::default());
+        let mut t = TestNode::new(domain);
+        let publisher = t.publisher();
+        t.follow_diagnostics(Rc::clone(&seen));
+        let node = Rc::new(t.node);
+        spawn_publisher(publisher, Rc::clone(&node), Rc::clone(&seen), source, seed);
+        Streaming {
+            seen,
+            _node: node,
+            _context: t._context,
+        }
+    }
+}
+
 /// Publishes `RATE` outcomes a second from source `source` with trial ids
 /// 1, 2, ..., keeping the last 50,000 (25 s), which it re-sends whenever a
 /// new subscriber matches, as the simulated gripper does. The history must
@@ -563,12 +588,8 @@ fn a_clean_stop_commits_what_waits_for_the_commit_interval() {
     let tmp = tempfile::tempdir().unwrap();
     let state = tmp.path().join("state");
     run_local(async {
-        let seen = Rc::new(Seen::default());
-        let mut t = TestNode::new(98);
-        let publisher = t.publisher();
-        t.follow_diagnostics(Rc::clone(&seen));
-        let node = Rc::new(t.node);
-        spawn_publisher(publisher, Rc::clone(&node), Rc::clone(&seen), "robot_c", 7);
+        let stream = Streaming::start(98, "robot_c", 7);
+        let seen = Rc::clone(&stream.seen);
         let log = tmp.path().join("interval.log");
         let args = ["-p", "commit_interval:=1.0"];
         let mut learner = Learner::start_bin(&release_learner(), 98, &state, log, &args);
@@ -657,12 +678,8 @@ fn a_full_disk_stops_the_node_with_what_is_committed_intact() {
     sh(&format!("mount -t tmpfs -o size=2m tmpfs {}", mnt.display()));
     let state = mnt.join("state");
     run_local(async {
-        let seen = Rc::new(Seen::default());
-        let mut t = TestNode::new(96);
-        let publisher = t.publisher();
-        t.follow_diagnostics(Rc::clone(&seen));
-        let node = Rc::new(t.node);
-        spawn_publisher(publisher, Rc::clone(&node), Rc::clone(&seen), "robot_b", 5);
+        let stream = Streaming::start(96, "robot_b", 5);
+        let seen = Rc::clone(&stream.seen);
         let mut learner = Learner::start_fast(96, &state, tmp.path().join("full.log"));
         let code = loop {
             if let Some(c) = learner.exit_code(Duration::from_millis(50)) {
