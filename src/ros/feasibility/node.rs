@@ -216,7 +216,7 @@ impl Shared {
     }
 
     /// Queues committed entries for learning, and learns the first few.
-    fn apply(&self, batch: Vec<(u64, Entry)>) {
+    fn apply(&self, batch: Batch) {
         self.committed.borrow_mut().extend(batch);
         self.learn_some();
     }

@@ -20,16 +20,19 @@ use tokio::sync::mpsc;
 
 use crate::persist::{Entry, PersistError, Snapshot, StateDb};
 
+/// Journal entries with their sequence numbers, in commit order.
+pub type Batch = Vec<(u64, Entry)>;
+
 /// Work for the writer thread, done in order.
 enum Job {
-    Commit(Vec<(u64, Entry)>),
+    Commit(Batch),
     Snapshot(Box<Snapshot>),
 }
 
 /// What the writer thread reports back.
 pub enum Done {
     /// These entries are durable, in this order.
-    Committed(Vec<(u64, Entry)>),
+    Committed(Batch),
     /// A commit failed; nothing of that batch is durable.
     Failed(PersistError),
     /// A snapshot failed (the journal still has everything; only restarts get slower).
@@ -91,7 +94,7 @@ impl Writer {
     }
 
     /// Queues a batch for commit.
-    pub fn commit(&self, batch: Vec<(u64, Entry)>) {
+    pub fn commit(&self, batch: Batch) {
         self.send(Job::Commit(batch));
     }
 
@@ -115,14 +118,11 @@ impl Drop for Writer {
     }
 }
 
-/// Journal entries with their sequence numbers, in commit order.
-pub type Batch = Vec<(u64, Entry)>;
-
 /// Entries admitted but not yet committed, numbered in commit order.
 #[derive(Debug, Default)]
 pub struct Pending {
     next_seq: u64,
-    waiting: Vec<(u64, Entry)>,
+    waiting: Batch,
     in_flight: bool,
     /// Least time from the start of one commit to the start of the next.
     interval: Duration,
@@ -180,7 +180,7 @@ impl Pending {
     }
 
     /// Every waiting entry at once (no writer: nothing to wait for).
-    pub fn take_all(&mut self) -> Vec<(u64, Entry)> {
+    pub fn take_all(&mut self) -> Batch {
         std::mem::take(&mut self.waiting)
     }
 
@@ -219,7 +219,7 @@ mod tests {
         Entry::Params(LearnerValidParams::default())
     }
 
-    fn seqs(batch: Option<Vec<(u64, Entry)>>) -> Vec<u64> {
+    fn seqs(batch: Option<Batch>) -> Vec<u64> {
         batch.expect("a batch").into_iter().map(|(s, _)| s).collect()
     }
 
