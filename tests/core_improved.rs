@@ -143,9 +143,11 @@ fn store_stays_bounded_under_label_noise() {
     let max = |s: &[usize]| *s.iter().max().unwrap();
     let paper_max = max(&paper);
     // m counts only the recently reached exemplars (about 95 % of the store
-    // here), so the store may exceed the paper's asymptote (fig. 8) a little,
-    // but contradicted neighbours decay faster; it levels off below 1.2 times
-    // the paper's largest store, in the last quarter as in the first half.
+    // here), and confirmed neighbours in a mixed neighbourhood (most of them,
+    // under 20 % noise) decay at √τ, so the store may exceed the paper's
+    // asymptote (fig. 8) a little, but contradicted neighbours decay faster;
+    // it levels off below 1.2 times the paper's largest store, in the last
+    // quarter as in the first half.
     let bound = paper_max * 6 / 5;
     assert!(
         max(&improved[..10_000]) <= bound,

@@ -168,6 +168,10 @@ impl ExemplarStore {
         };
         self.index.nearest(&points, x, m, &mut neighbours);
         let d2_m = neighbours.last().map_or(0.0, |nb| nb.d2);
+        let kind = outcome_aware::Neighbourhood::of(
+            neighbours.iter().map(|nb| self.successes[nb.slot as usize]),
+            success,
+        );
         let mut deleted = 0;
         for nb in &neighbours {
             self.recent.reach(nb.slot);
@@ -180,6 +184,7 @@ impl ExemplarStore {
                     params.tau(),
                     params.tau_contradicted(),
                     self.successes[slot] == success,
+                    kind,
                 ),
             };
             if self.weights[slot] < params.theta() {
