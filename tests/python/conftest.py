@@ -77,10 +77,13 @@ def ros_env():
 
 @pytest.fixture(scope="session")
 def learner(ros_env, tmp_path_factory):
-    """The feasibility node, with a fast rebuild so small tests see trees."""
+    """The feasibility node, with a fast rebuild so small tests see trees, and
+    a state directory of its own: a state left by an earlier run would hold
+    the tests' (source, trial_id) pairs and take their outcomes as duplicates."""
+    state = tmp_path_factory.mktemp("state")
     node = NodeProcess(
         "feasibility_node",
-        ["--ros-args", "-p", "rebuild_every:=10", "-p", "map_image_pixels:=32"],
+        ["--ros-args", "-p", "rebuild_every:=10", "-p", "map_image_pixels:=32", "-p", f"state_dir:={state}"],
         ros_env,
         tmp_path_factory.mktemp("logs"),
     )
