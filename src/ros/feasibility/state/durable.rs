@@ -107,8 +107,8 @@ impl FeasibilityState {
             .filter(|(_, ids)| ids.has_committed())
             .map(|(source, ids)| SourceIds {
                 source: source.clone(),
-                floor: ids.floor,
-                seen: ids.seen.runs().collect(),
+                floor: ids.floor(),
+                seen: ids.runs().collect(),
             })
             .collect();
         sources.sort_by(|a, b| a.source.cmp(&b.source));
