@@ -1,6 +1,7 @@
 //! The feasibility node: learns selection maps from grasp outcomes and
 //! answers grasp-feasibility queries (see `src/bin/feasibility_node.rs`).
 
+mod endpoints;
 pub mod image;
 pub mod node;
 pub mod params;

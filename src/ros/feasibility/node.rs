@@ -18,10 +18,11 @@ use std::{cell::RefCell, collections::VecDeque, rc::Rc, sync::Arc, time::Instant
 
 use anyhow::anyhow;
 use futures::StreamExt;
-use ros2_client::{ParameterValue, Publisher, RmwRequestId, ServiceMapping};
+use ros2_client::{ParameterValue, Publisher, RmwRequestId};
 use tokio::sync::{Semaphore, mpsc};
 
 use super::{
+    endpoints::{Endpoints, FeasibilityServer},
     image,
     params::{self, LEARNING},
     persistence::{self, Durability},
@@ -34,7 +35,6 @@ use crate::ros::{
     msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome},
     param_server::{ApplyFn, ParamServer},
     param_store::ParamStore,
-    qos,
     readers::ReaderWatch,
     runtime,
     service_util::ReplyGate,
@@ -311,59 +311,13 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     let mut node = runtime::create_node(&context, &setup)?;
     runtime::attach_rosout(&node);
 
-    let topics: Vec<String> = store.strings("outcome_topics").unwrap_or_default().to_vec();
-    if topics.is_empty() {
-        return Err(anyhow!("outcome_topics is empty: give at least one topic"));
-    }
-    let mut subscriptions = Vec::new();
-    for t in &topics {
-        let name = runtime::ros_name(&setup, t)?;
-        let topic = node
-            .create_topic(&name, GraspOutcome::type_name(), &qos::outcomes())
-            .map_err(|e| anyhow!("cannot create topic {t}: {e:?}"))?;
-        let sub = node
-            .create_subscription::<GraspOutcome>(&topic, Some(qos::outcomes()))
-            .map_err(|e| anyhow!("cannot subscribe to {t}: {e:?}"))?;
-        log::info!("learning from {}", setup.resolve(t).unwrap_or_default());
-        subscriptions.push(sub);
-    }
-
-    let service_name = runtime::ros_name(&setup, store.string("feasibility_service").unwrap_or(""))?;
-    let server = Rc::new(
-        node.create_server::<GraspFeasibilityRequest, GraspFeasibilityResponse>(
-            ServiceMapping::Enhanced,
-            &service_name,
-            &GraspFeasibilityResponse::service_type_name(),
-            qos::services(),
-            qos::services(),
-        )
-        .map_err(|e| anyhow!("cannot create the feasibility service: {e:?}"))?,
-    );
-
-    let diag_name = runtime::ros_name(&setup, "/diagnostics")?;
-    let diag_topic = node
-        .create_topic(&diag_name, DiagnosticArray::type_name(), &qos::status())
-        .map_err(|e| anyhow!("cannot create /diagnostics: {e:?}"))?;
-    let diagnostics: Publisher<DiagnosticArray> = node
-        .create_publisher(&diag_topic, Some(qos::status()))
-        .map_err(|e| anyhow!("cannot publish /diagnostics: {e:?}"))?;
-
     let state = opened.state;
-    let prefix = store
-        .string("map_topic_prefix")
-        .unwrap_or("/selection_maps")
-        .to_owned();
-    let mut images = Vec::new();
-    for m in state.maps().maps() {
-        let name = runtime::ros_name(&setup, &format!("{prefix}/{}/{}", m.orientation(), m.approach()))?;
-        let topic = node
-            .create_topic(&name, Image::type_name(), &qos::latched())
-            .map_err(|e| anyhow!("cannot create image topic: {e:?}"))?;
-        images.push(
-            node.create_publisher(&topic, Some(qos::latched()))
-                .map_err(|e| anyhow!("cannot publish images: {e:?}"))?,
-        );
-    }
+    let Endpoints {
+        subscriptions,
+        server,
+        diagnostics,
+        images,
+    } = Endpoints::create(&mut node, &setup, &store, state.maps())?;
 
     let param_server = ParamServer::new(&mut node, &context)?;
     runtime::spawn_spinner(&mut node)?;
@@ -387,9 +341,14 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         committed: RefCell::new(VecDeque::new()),
     });
     shared.flush();
-    let readers = ReaderWatch::new(&node);
-    let mut image_readers = vec![false; shared.images.len()];
-    let mut diagnostics_reader = false;
+    let mut status = Status {
+        readers: ReaderWatch::new(&node),
+        image_readers: vec![false; shared.images.len()],
+        diagnostics,
+        diagnostics_reader: false,
+        fqn: setup.fully_qualified_name(),
+        state_dir: opened.dir,
+    };
 
     let gate = ReplyGate::new(&context);
     let apply: ApplyFn = {
@@ -415,7 +374,6 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         futures::stream::select_all(subscriptions.iter().map(|s| s.async_stream().boxed_local()));
     let mut requests = server.receive_request_stream();
     let mut tick = tokio::time::interval(std::time::Duration::from_secs(1));
-    let fqn = setup.fully_qualified_name();
     let shutdown = runtime::shutdown_signal();
     tokio::pin!(shutdown);
     loop {
@@ -434,38 +392,13 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
             Some(d) = done.recv() => shared.on_done(d)?,
             () = tokio::time::sleep_until(commit_at.unwrap_or_else(Instant::now).into()),
                 if commit_at.is_some() => shared.flush(),
-            _ = tick.tick() => {
-                let changes = readers.changes();
-                for (p, has) in shared.images.iter().zip(image_readers.iter_mut()) {
-                    changes.update(&node, p, has);
-                }
-                changes.update(&node, &diagnostics, &mut diagnostics_reader);
-                shared.publish_images(&image_readers);
-                if !diagnostics_reader {
-                    continue;
-                }
-                let mut report = diagnostics_report(&shared.state.borrow(), &fqn);
-                durability_report(&shared.durable.borrow(), opened.dir.as_deref(), &mut report);
-                if let Err(e) = diagnostics.publish(report) {
-                    log::warn!("cannot publish /diagnostics: {e:?}");
-                }
-            }
+            _ = tick.tick() => status.tick(&node, &shared),
             // Learning before new outcomes, so the backlog of committed
             // entries never grows without bound under a flood.
             () = std::future::ready(()), if shared.learning_due() => shared.learn_some(),
             Some(r) = outcomes.next() => match r {
                 Ok((outcome, _info)) => on_outcome(&shared, &outcome),
-                Err(e) => {
-                    let n = {
-                        let mut st = shared.state.borrow_mut();
-                        let n = st.counters.rejected.entry("malformed").or_default();
-                        *n += 1;
-                        *n
-                    };
-                    if should_log(n) {
-                        log::warn!("rejected a malformed grasp outcome (#{n}): {e:?}");
-                    }
-                }
+                Err(e) => on_malformed_outcome(&shared, &e),
             },
         }
     }
@@ -480,7 +413,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     drop(outcomes);
     drop(requests);
     drop(subscriptions);
-    drop(diagnostics);
+    drop(status);
     drop(server);
     drop(shared);
     // Dropping the node stops its spinner.
@@ -494,7 +427,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
 /// its reply reader is matched ([`ReplyGate`]), without holding the loop.
 async fn answer(
     shared: &Rc<Shared>,
-    server: &Rc<ros2_client::Server<GraspFeasibilityRequest, GraspFeasibilityResponse>>,
+    server: &Rc<FeasibilityServer>,
     gate: &ReplyGate,
     id: RmwRequestId,
     req: &GraspFeasibilityRequest,
@@ -524,6 +457,50 @@ async fn answer(
             received.elapsed()
         );
     });
+}
+
+/// The once-a-second work: which images and /diagnostics have readers
+/// now, the images of changed maps, and the diagnostics report.
+struct Status {
+    readers: ReaderWatch,
+    image_readers: Vec<bool>,
+    diagnostics: Publisher<DiagnosticArray>,
+    diagnostics_reader: bool,
+    fqn: String,
+    state_dir: Option<std::path::PathBuf>,
+}
+
+impl Status {
+    fn tick(&mut self, node: &ros2_client::Node, shared: &Rc<Shared>) {
+        let changes = self.readers.changes();
+        for (p, has) in shared.images.iter().zip(self.image_readers.iter_mut()) {
+            changes.update(node, p, has);
+        }
+        changes.update(node, &self.diagnostics, &mut self.diagnostics_reader);
+        shared.publish_images(&self.image_readers);
+        if !self.diagnostics_reader {
+            return;
+        }
+        let mut report = diagnostics_report(&shared.state.borrow(), &self.fqn);
+        durability_report(&shared.durable.borrow(), self.state_dir.as_deref(), &mut report);
+        if let Err(e) = self.diagnostics.publish(report) {
+            log::warn!("cannot publish /diagnostics: {e:?}");
+        }
+    }
+}
+
+/// Counts a message on an outcome topic that did not deserialize, and logs
+/// the first ten and every thousandth.
+fn on_malformed_outcome(shared: &Shared, e: &impl std::fmt::Debug) {
+    let n = {
+        let mut st = shared.state.borrow_mut();
+        let n = st.counters.rejected.entry("malformed").or_default();
+        *n += 1;
+        *n
+    };
+    if should_log(n) {
+        log::warn!("rejected a malformed grasp outcome (#{n}): {e:?}");
+    }
 }
 
 fn should_log(count: u64) -> bool {
