@@ -20,7 +20,8 @@
 //! grasp choice with and without the exploration answer (`exploration.rs`). `bench/river/run.sh` runs this and the River
 //! learners and prints the summary table.
 //!
-//! Run alone with `cargo bench --bench drift_streams -- --out DIR [--seed S]`.
+//! Run alone with `cargo bench --bench drift_streams -- --out DIR [--seed S]
+//! [--tau T] [--beta B]` (τ and β of both variants; the defaults otherwise).
 
 mod exploration;
 mod streams;
@@ -31,7 +32,7 @@ use std::io::{BufWriter, Write};
 use std::path::{Path, PathBuf};
 use std::time::{Duration, Instant};
 
-use darling_grasp::core::{Learner, LearnerValidParams, Variant};
+use darling_grasp::core::{Learner, LearnerParams, LearnerValidParams, Variant};
 use streams::Stream;
 
 const EVAL_EVERY: usize = 100;
@@ -42,8 +43,21 @@ struct Point {
     store: usize,
 }
 
+/// Command line: where to write, the streams' seed, and the learners'
+/// parameters (the library's defaults unless `--tau` or `--beta` is given;
+/// both variants get the same ones).
+struct Args {
+    out: PathBuf,
+    seed: u64,
+    params: LearnerParams,
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
-    let (out, seed) = parse_args()?;
+    let Args {
+        out,
+        seed,
+        params: base,
+    } = parse_args()?;
     std::fs::create_dir_all(&out)?;
     let streams = streams::all(seed);
     let mut meta = BufWriter::new(File::create(out.join("streams.csv"))?);
@@ -57,10 +71,7 @@ fn main() -> Result<(), Box<dyn Error>> {
         let change = s.change_at.map_or(String::new(), |c| c.to_string());
         writeln!(meta, "{},{},{},{change}", s.name, s.dims, s.len())?;
         for variant in Variant::ALL {
-            let params = LearnerValidParams::default()
-                .to_params()
-                .variant(variant)
-                .check()?;
+            let params = base.clone().variant(variant).check()?;
             let (curve, rate) = run(s, params)?;
             for p in &curve {
                 writeln!(curves, "{},{variant},{},{},{}", s.name, p.obs, p.error, p.store)?;
@@ -80,19 +91,26 @@ fn main() -> Result<(), Box<dyn Error>> {
     Ok(())
 }
 
-fn parse_args() -> Result<(PathBuf, u64), Box<dyn Error>> {
-    let mut out = PathBuf::from("target/drift_streams");
-    let mut seed = 0;
+fn parse_args() -> Result<Args, Box<dyn Error>> {
+    let mut parsed = Args {
+        out: PathBuf::from("target/drift_streams"),
+        seed: 0,
+        params: LearnerValidParams::default().to_params(),
+    };
     let mut args = std::env::args().skip(1);
     while let Some(a) = args.next() {
+        let mut value = || args.next().ok_or(format!("{a} needs a value"));
         match a.as_str() {
-            "--out" => out = args.next().ok_or("--out needs a directory")?.into(),
-            "--seed" => seed = args.next().ok_or("--seed needs a number")?.parse()?,
+            "--out" => parsed.out = value()?.into(),
+            "--seed" => parsed.seed = value()?.parse()?,
+            "--tau" => parsed.params = parsed.params.tau(value()?.parse()?),
+            "--beta" => parsed.params = parsed.params.beta(value()?.parse()?),
             "--bench" => {}
             other => return Err(format!("unknown argument {other:?}").into()),
         }
     }
-    Ok((out, seed))
+    parsed.params.clone().check()?;
+    Ok(parsed)
 }
 
 /// Test-then-train over the stream; the curve and the observations per second.
