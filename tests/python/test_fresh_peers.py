@@ -188,9 +188,10 @@ def test_reliable_publishers_are_acknowledged_at_once(learner, ros_env):
     # 100 ms, so only the multi-second waits are caught here.
     assert max(node_part) < 0.5, f"the node acknowledged a sample after {max(node_part):.3f} s"
     slow = [round(t, 3) for t in times if t >= FAST]
-    # 20 of 20 under 100 ms in most runs; once, in a full test run, one took
-    # 337 ms, the size of the client-side stalls seen in first calls
-    # (docs/ROS.md). The multi-second waits this test was written against
-    # stay caught.
+    # 20 of 20 under 100 ms in most runs; in 3 runs of many one took 337-347
+    # ms while the node's ACKNACK was on the wire within 93 ms, the size of
+    # the client-side stalls seen in first calls, and 1,520 recorded
+    # acknowledgements did not catch another (docs/ROS.md). The multi-second
+    # waits this test was written against stay caught.
     assert max(times) < 0.5, f"an acknowledgement took {max(times):.3f} s: {sorted(times)}"
     assert len(slow) <= 1, f"{len(slow)} of {len(times)} acknowledgements took >= {FAST} s: {slow}"
