@@ -168,17 +168,21 @@ impl ExemplarStore {
         };
         self.index.nearest(&points, x, m, &mut neighbours);
         let d2_m = neighbours.last().map_or(0.0, |nb| nb.d2);
-        let kind = outcome_aware::Neighbourhood::of(
-            neighbours.iter().map(|nb| self.successes[nb.slot as usize]),
-            success,
-        );
+        // Only the improved variant reads the neighbourhood's outcomes.
+        let kind = match params.variant() {
+            Variant::Paper => None,
+            Variant::Improved => Some(outcome_aware::Neighbourhood::of(
+                neighbours.iter().map(|nb| self.successes[nb.slot as usize]),
+                success,
+            )),
+        };
         let mut deleted = 0;
         for nb in &neighbours {
             self.recent.reach(nb.slot);
             let slot = nb.slot as usize;
-            self.weights[slot] *= match params.variant() {
-                Variant::Paper => forgetting_coefficient(nb.d2, d2_m, params.tau()),
-                Variant::Improved => outcome_aware::coefficient(
+            self.weights[slot] *= match kind {
+                None => forgetting_coefficient(nb.d2, d2_m, params.tau()),
+                Some(kind) => outcome_aware::coefficient(
                     nb.d2,
                     d2_m,
                     params.tau(),
