@@ -40,12 +40,23 @@ fn main() -> Result<(), Box<dyn Error>> {
     let observations = rows(&format!("{dir}/{stream}_stream.csv"))?;
     let queries = rows(&format!("{dir}/{stream}_queries.csv"))?;
     let dims = observations[0].len() - 2;
+    if queries[0].len() != dims + 2 {
+        return Err(format!(
+            "{stream}: the queries have {} columns, the stream {dims} attributes",
+            queries[0].len()
+        )
+        .into());
+    }
     let n: usize = n.parse::<usize>()?.clamp(1, observations.len());
     let mut learner = Learner::new(dims, LearnerParams::default().variant(variant).check()?)?;
     for row in &observations[..n] {
         learner.observe_and_rebuild(&row[..dims], row[dims] > 0.5)?;
     }
-    let phase = observations[n - 1][dims + 1] as usize;
+    let phase = match observations[n - 1][dims + 1] {
+        0.0 => 0,
+        1.0 => 1,
+        other => return Err(format!("{stream}: phase {other} at observation {n}, expected 0 or 1").into()),
+    };
     let mut store = learner.store().clone();
     let mut wrong = 0;
     for q in &queries {
