@@ -4,6 +4,8 @@
 # from the packets on the wire. Root (unshare -n).
 # Then fresh reliable publishers' wait_for_all_acked, with the node's part.
 # Usage: scripts/first_call_bench.sh [CALLS per server, default 90] [PUBLISHERS, default CALLS]
+#        scripts/first_call_bench.sh stalls ROUNDS [udp]   # where slow acknowledgements wait
+#          (tests/python/bench/ack_stalls.py)
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
@@ -21,4 +23,8 @@ node=$!
 server=$!
 trap 'kill -INT $node $server 2>/dev/null; wait $node $server 2>/dev/null' EXIT
 sleep 1.5
-.venv/bin/python tests/python/bench/first_calls.py "${1:-90}" "${2:-${1:-90}}"
+if [[ "${1:-}" == stalls ]]; then
+  .venv/bin/python tests/python/bench/ack_stalls.py "${2:-60}" ${3:+"$3"}
+else
+  .venv/bin/python tests/python/bench/first_calls.py "${1:-90}" "${2:-${1:-90}}"
+fi

@@ -143,7 +143,7 @@ ACKED = textwrap.dedent(
     from darling_grasp_msgs.msg import GraspOutcome
     rclpy.init()
     node = rclpy.create_node("acked_robot")
-    pub = node.create_publisher(GraspOutcome, "/grasp_outcomes", 10)
+    pub = node.create_publisher(GraspOutcome, sys.argv[3], 10)
     deadline = time.monotonic() + 5
     while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
         time.sleep(0.01)
@@ -160,9 +160,9 @@ ACKED = textwrap.dedent(
 )
 
 
-def acked_publisher(name, count, env):
-    """Seconds each of `count` publishes waited in `wait_for_all_acked`, from a fresh publisher."""
-    out = subprocess.run([sys.executable, "-c", ACKED, name, str(count)], env=env, check=True, timeout=60,
+def acked_publisher(name, count, env, topic="/grasp_outcomes"):
+    """Seconds each of `count` publishes to `topic` waited in `wait_for_all_acked`, from a fresh publisher."""
+    out = subprocess.run([sys.executable, "-c", ACKED, name, str(count), topic], env=env, check=True, timeout=60,
                          capture_output=True, text=True)
     return [float(line) for line in out.stdout.split()]
 
@@ -188,10 +188,11 @@ def test_reliable_publishers_are_acknowledged_at_once(learner, ros_env):
     # 100 ms, so only the multi-second waits are caught here.
     assert max(node_part) < 0.5, f"the node acknowledged a sample after {max(node_part):.3f} s"
     slow = [round(t, 3) for t in times if t >= FAST]
-    # 20 of 20 under 100 ms in most runs; in 3 runs of many one took 337-347
-    # ms while the node's ACKNACK was on the wire within 93 ms, the size of
-    # the client-side stalls seen in first calls, and 1,520 recorded
-    # acknowledgements did not catch another (docs/ROS.md). The multi-second
-    # waits this test was written against stay caught.
+    # 20 of 20 under 100 ms in most runs. The slow ones take 331-361 ms: in
+    # each of 33 examined with every packet recorded
+    # (`scripts/first_call_bench.sh stalls`), the node's ACKNACK was on the
+    # wire 2-31 ms after the DATA and the publisher's process then sent
+    # nothing for ~250 ms, a stall inside the client (docs/ROS.md). The
+    # multi-second waits this test was written against stay caught.
     assert max(times) < 0.5, f"an acknowledgement took {max(times):.3f} s: {sorted(times)}"
     assert len(slow) <= 1, f"{len(slow)} of {len(times)} acknowledgements took >= {FAST} s: {slow}"

@@ -1,14 +1,15 @@
 """Fresh clients' first calls, the node against an rclpy server, with the
 node's part of each call (request to response, on the wire) beside them;
-then fresh reliable publishers' `wait_for_all_acked` against the node, with
-the node's part of each (the publisher's DATA to the node's ACKNACK). The
-rclpy server's part cannot be taken: Fast DDS talks to other Fast DDS
+then fresh reliable publishers' `wait_for_all_acked` against the node and
+against an rclpy subscriber of the same QoS, alternating, with the node's
+part of each (the publisher's DATA to the node's ACKNACK). The rclpy
+server's and subscriber's parts cannot be taken: Fast DDS talks to other Fast DDS
 processes over shared memory, not loopback. Run through
 scripts/first_call_bench.sh (network namespace, node and rclpy server
 started there).
 
     first_calls.py CALLS [PUBLISHERS]   # CALLS fresh clients per server, alternating;
-                                        # PUBLISHERS (default CALLS) fresh publishers of 4 samples each
+                                        # PUBLISHERS (default CALLS) fresh publishers of 4 samples each, per subscriber
 """
 
 import os
@@ -43,14 +44,16 @@ def main(calls, publishers):
     print(line("first call, feasibility_node", ours))
     print(line("first call, rclpy server", reference))
     print(line("node's part, on the wire", wire.server_parts("0112")))
-    acks = []
+    acks, reference_acks = [], []
     wire = Capture().start()
     try:
         for run in range(publishers):
             acks += acked_publisher(f"acked_bench_{run}", 4, os.environ)
+            reference_acks += acked_publisher(f"acked_ref_{run}", 4, os.environ, "/bench/grasp_outcomes")
     finally:
         wire.stop()
-    print(line("wait_for_all_acked", acks))
+    print(line("wait_for_all_acked, feasibility_node", acks))
+    print(line("wait_for_all_acked, rclpy subscriber", reference_acks))
     print(line("node's part (DATA to ACKNACK)", wire.acknowledgements("010f", "0112")))
 
 
