@@ -168,3 +168,17 @@ class Capture:
             if acked is not None:
                 parts.append((acked - sent) / 1e9)
         return parts
+
+    def acknowledgement_between(self, writer_entity, sn, start, end, reader_vendor):
+        """Seconds from the DATA of sample `sn` of a writer with entity id
+        `writer_entity` (hex), sent between `start` and `end` (wall-clock ns),
+        to the first ACKNACK of a `reader_vendor` participant that passes it;
+        None if no such DATA or ACKNACK was seen."""
+        sent = [(writer, t) for (writer, n), t in self.samples.items()
+                if n == sn and writer.endswith(writer_entity) and start <= t <= end]
+        for writer, t in sent:
+            acked = [when for when, reader, w, base in self.acknacks
+                     if w == writer and reader.startswith(reader_vendor) and base > sn and when >= t]
+            if acked:
+                return (min(acked) - t) / 1e9
+        return None

@@ -25,6 +25,7 @@ FRESH_CALLS = 30
 ONE_SHOTS = 20
 FAST = 0.100  # seconds: what an rclpy server achieves on this machine
 RUSTDDS = "0112"  # vendor id at the start of the node's GUID prefix
+OUTCOME_WRITER = "00001303"  # entity id Fast DDS gives the outcome writer of ACKED (after the node's own)
 
 FRESH_CLIENT = textwrap.dedent(
     """
@@ -149,22 +150,29 @@ ACKED = textwrap.dedent(
         time.sleep(0.01)
     assert pub.get_subscription_count() >= 1, "no subscriber matched"
     for i in range(int(sys.argv[2])):
-        start = time.monotonic()
+        start = time.time_ns()
         pub.publish(GraspOutcome(source=sys.argv[1], trial_id=i, orientation="z_up",
                                  approach="z", object_extents=[0.01, 0.02, 0.03], success=True))
         assert pub.wait_for_all_acked(Duration(seconds=5)), "not acknowledged within 5 s"
-        print(time.monotonic() - start)
+        print(start, time.time_ns())
     node.destroy_node()
     rclpy.shutdown()
     """
 )
 
 
-def acked_publisher(name, count, env, topic="/grasp_outcomes"):
-    """Seconds each of `count` publishes to `topic` waited in `wait_for_all_acked`, from a fresh publisher."""
+def acked_times(name, count, env, topic="/grasp_outcomes"):
+    """(start, end) of each of `count` publishes to `topic` from a fresh
+    publisher, in wall-clock ns (the clock of the kernel's packet
+    timestamps), each until its `wait_for_all_acked` returned."""
     out = subprocess.run([sys.executable, "-c", ACKED, name, str(count), topic], env=env, check=True, timeout=60,
                          capture_output=True, text=True)
-    return [float(line) for line in out.stdout.split()]
+    return [tuple(map(int, line.split())) for line in out.stdout.splitlines() if line.strip()]
+
+
+def acked_publisher(name, count, env, topic="/grasp_outcomes"):
+    """Seconds each of `count` publishes to `topic` waited in `wait_for_all_acked`, from a fresh publisher."""
+    return [(end - start) / 1e9 for start, end in acked_times(name, count, env, topic)]
 
 
 def test_reliable_publishers_are_acknowledged_at_once(learner, ros_env):
@@ -175,11 +183,12 @@ def test_reliable_publishers_are_acknowledged_at_once(learner, ros_env):
     wire = Capture().start()
     try:
         for run in range(5):
-            times += acked_publisher(f"acked_{run}", 4, ros_env)
+            times += [(i + 1, start, end) for i, (start, end) in enumerate(acked_times(f"acked_{run}", 4, ros_env))]
     finally:
         wire.stop()
+    waits = [(end - start) / 1e9 for _, start, end in times]
     node_part = wire.acknowledgements("010f", RUSTDDS)
-    print(f"wait_for_all_acked: {summary(times)}")
+    print(f"wait_for_all_acked: {summary(waits)}")
     print(f"feasibility_node's part (DATA to ACKNACK on the wire): {summary(node_part)}")
     assert len(node_part) >= len(times), f"{len(node_part)} of {len(times)} acknowledgements seen on the wire"
     # The node's part counts every user sample of the publishers' processes
@@ -187,12 +196,18 @@ def test_reliable_publishers_are_acknowledged_at_once(learner, ros_env):
     # to discover that writer: 56-96 ms in 250 captured publishers, close to
     # 100 ms, so only the multi-second waits are caught here.
     assert max(node_part) < 0.5, f"the node acknowledged a sample after {max(node_part):.3f} s"
-    slow = [round(t, 3) for t in times if t >= FAST]
-    # 20 of 20 under 100 ms in most runs. The slow ones take 331-361 ms: in
-    # each of 33 examined with every packet recorded
-    # (`scripts/first_call_bench.sh stalls`), the node's ACKNACK was on the
-    # wire 2-31 ms after the DATA and the publisher's process then sent
-    # nothing for ~250 ms, a stall inside the client (docs/ROS.md). The
-    # multi-second waits this test was written against stay caught.
-    assert max(times) < 0.5, f"an acknowledgement took {max(times):.3f} s: {sorted(times)}"
-    assert len(slow) <= 1, f"{len(slow)} of {len(times)} acknowledgements took >= {FAST} s: {slow}"
+    assert max(waits) < 0.5, f"an acknowledgement took {max(waits):.3f} s: {sorted(waits)}"
+    # A slow wait must be the client's: 20 of 20 are under 100 ms in most
+    # runs, and each slow one examined with every packet recorded (33 of
+    # them, 331-361 ms; `scripts/first_call_bench.sh stalls`) had the node's
+    # ACKNACK on the wire 2-31 ms after the DATA while the publisher's
+    # process then sent nothing for ~250 ms, a stall inside the client
+    # (docs/ROS.md). So every slow one's acknowledgement is looked up on the
+    # wire and must have left the node within 100 ms.
+    slow = [(sn, start, end) for sn, start, end in times if end - start >= FAST * 1e9]
+    for sn, start, end in slow:
+        part = wire.acknowledgement_between(OUTCOME_WRITER, sn, start, end, RUSTDDS)
+        print(f"slow: sample {sn} waited {(end - start) / 1e6:.1f} ms, the node's part {part}")
+        assert part is not None, f"sample {sn} ({(end - start) / 1e6:.1f} ms): no acknowledgement from the node seen"
+        assert part < FAST, f"sample {sn}: the node acknowledged it after {part:.3f} s"
+    assert len(slow) <= len(times) // 4, f"{len(slow)} of {len(times)} acknowledgements took >= {FAST} s"

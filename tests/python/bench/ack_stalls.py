@@ -16,40 +16,15 @@ rclpy server started there); `udp` gives every other measured publisher
 
 import os
 import pathlib
-import subprocess
 import sys
-import textwrap
 
 HERE = pathlib.Path(__file__).resolve().parent
 sys.path.insert(0, str(HERE.parent))
 import rtps_capture  # noqa: E402
+from test_fresh_peers import OUTCOME_WRITER, acked_times  # noqa: E402
 
 SLOW_NS = 100_000_000
-OUTCOME_WRITER = "00001303"  # entity id of an rclpy process's first user writer
-
-PUBLISHER = textwrap.dedent(
-    """
-    import sys, time, rclpy
-    from rclpy.duration import Duration
-    from darling_grasp_msgs.msg import GraspOutcome
-    rclpy.init()
-    node = rclpy.create_node("ack_stall_probe")
-    pub = node.create_publisher(GraspOutcome, sys.argv[3], 10)
-    deadline = time.monotonic() + 5
-    while pub.get_subscription_count() < 1 and time.monotonic() < deadline:
-        time.sleep(0.01)
-    assert pub.get_subscription_count() >= 1, "no subscriber matched"
-    for i in range(int(sys.argv[2])):
-        start = time.time_ns()
-        pub.publish(GraspOutcome(source="ACKPROBE" + sys.argv[1], trial_id=i, orientation="z_up",
-                                 approach="z", object_extents=[0.01, 0.02, 0.03], success=True))
-        assert pub.wait_for_all_acked(Duration(seconds=5)), "not acknowledged within 5 s"
-        print(start, time.time_ns())
-    node.destroy_node()
-    rclpy.shutdown()
-    """
-)
-
+MARKER = "ACKPROBE"  # in each sample's source field, so its DATA is found on the wire
 
 class Timeline(rtps_capture.Capture):
     """Every RTPS message on lo: (kernel time ns, source GUID prefix, the
@@ -64,17 +39,11 @@ class Timeline(rtps_capture.Capture):
         source, subs = rtps_capture.submessages(payload)
         marked, acks = [], []
         for kind, _flags, little, body, dest in subs:
-            if kind == rtps_capture.DATA and len(body) >= 20 and b"ACKPROBE" in body:
+            if kind == rtps_capture.DATA and len(body) >= 20 and MARKER.encode() in body:
                 marked.append((body[8:12].hex(), rtps_capture.sequence_number(body[12:20], little)))
             elif kind == rtps_capture.ACKNACK and len(body) >= 16 and dest:
                 acks.append((dest, body[4:8].hex(), rtps_capture.sequence_number(body[8:16], little)))
         self.messages.append((when, source, marked, acks))
-
-
-def publish(name, count, topic, env):
-    out = subprocess.run([sys.executable, "-c", PUBLISHER, name, str(count), topic], env=env, check=True,
-                         timeout=60, capture_output=True, text=True)
-    return [tuple(map(int, line.split())) for line in out.stdout.splitlines() if line.strip()]
 
 
 def explain(messages, sn, start, end):
@@ -105,7 +74,7 @@ def main(rounds, alternate_udp):
                 env = dict(os.environ)
                 if mode == "udp":
                     env["FASTDDS_BUILTIN_TRANSPORTS"] = "UDPv4"
-                times = publish(f"{run}{mode}", 4, "/grasp_outcomes", env)
+                times = acked_times(f"{MARKER}{run}{mode}", 4, env)
                 total[mode] = total.get(mode, 0) + len(times)
                 for i, (start, end) in enumerate(times):
                     if end - start < SLOW_NS:
@@ -117,7 +86,7 @@ def main(rounds, alternate_udp):
                         "the publisher's longest silence {:.1f} ms; its bursts of sends began at {} ms".format(
                             *parts[:2], (end - start) / 1e6, parts[2], " ".join(f"{t:.0f}" for t in parts[3])))
                     print(f"round {run} {mode} sample {i}: {shown}", flush=True)
-                publish(f"ref{run}", 1, "/bench/grasp_outcomes", os.environ)
+                acked_times(f"ref{run}", 1, os.environ, "/bench/grasp_outcomes")
     finally:
         wire.stop()
     for mode, n in total.items():
