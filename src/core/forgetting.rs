@@ -9,10 +9,12 @@
 //! The improved variant changes the coefficient ([`outcome_aware`]), counts
 //! only the recently reached part of the store in m ([`recently_reached`]),
 //! and deletes the obsolete part of a neighbourhood that has changed
-//! ([`change_test`]).
+//! ([`change_test`]) or of any new observation's while the store's recent
+//! predictions have been failing ([`prequential_alarm`]).
 
 pub mod change_test;
 pub mod outcome_aware;
+pub mod prequential_alarm;
 pub mod recently_reached;
 
 use recently_reached::RecentlyReached;
@@ -73,6 +75,7 @@ pub struct ExemplarStore {
     /// Scratch for the change test's wider neighbourhood.
     wider: Vec<Neighbour>,
     recent: RecentlyReached,
+    alarm: prequential_alarm::PrequentialAlarm,
 }
 
 struct Slots<'a> {
@@ -110,6 +113,7 @@ impl ExemplarStore {
             neighbours: Vec::new(),
             wider: Vec::new(),
             recent: RecentlyReached::default(),
+            alarm: prequential_alarm::PrequentialAlarm::default(),
         }
     }
 
@@ -176,6 +180,8 @@ impl ExemplarStore {
                 success,
             )),
         };
+        let supported =
+            params.variant() == Variant::Improved && self.test_then_train(&neighbours, d2_m, success, params);
         let mut deleted = 0;
         for nb in &neighbours {
             self.recent.reach(nb.slot);
@@ -198,25 +204,89 @@ impl ExemplarStore {
         }
         let decayed = neighbours.len();
         if params.variant() == Variant::Improved {
-            let recent_from = self.recent_from(params);
-            neighbours.retain(|nb| {
-                let slot = nb.slot as usize;
-                self.alive[slot] && self.ids[slot] < recent_from && self.successes[slot] != success
-            });
-            // Most observations contradict at most one older neighbour (a
-            // boundary, a mislabelled trial), which outcome-aware decay
-            // handles: no test needed.
-            if neighbours.len() >= change_test::MIN_OBSOLETE
-                && self.changed_around(x, success, m, recent_from)
-            {
-                for nb in &neighbours {
-                    self.delete(nb.slot);
-                }
-                deleted += neighbours.len();
-            }
+            deleted += self.delete_obsolete(x, success, m, supported, &mut neighbours, params);
         }
         self.neighbours = neighbours;
         Forgotten { decayed, deleted }
+    }
+
+    /// Improved variant: deletes the older exemplars that contradict the new
+    /// outcome `success` at `x` among its m nearest `neighbours` where the
+    /// [`change_test`] finds the neighbourhood changed, or among its
+    /// [`prequential_alarm::REACH`]·m nearest while the alarm is raised and
+    /// the observation is `supported`; returns how many.
+    fn delete_obsolete(
+        &mut self,
+        x: &[f64],
+        success: bool,
+        m: usize,
+        supported: bool,
+        neighbours: &mut Vec<Neighbour>,
+        params: &LearnerValidParams,
+    ) -> usize {
+        let recent_from = self.recent_from(params);
+        let alarmed = supported && self.alarm.raised();
+        // Under an alarm (prequential_alarm), everything stored before its
+        // window is older, and the neighbourhood reaches farther.
+        let older_than = if alarmed {
+            self.next_id
+                .saturating_sub(prequential_alarm::window(params.beta()) as u64)
+        } else {
+            recent_from
+        };
+        if alarmed {
+            let points = Slots {
+                dims: self.dims,
+                locations: &self.locations,
+                ids: &self.ids,
+            };
+            self.index
+                .nearest(&points, x, prequential_alarm::REACH * m, neighbours);
+        }
+        neighbours.retain(|nb| {
+            let slot = nb.slot as usize;
+            self.alive[slot] && self.ids[slot] < older_than && self.successes[slot] != success
+        });
+        // Most observations contradict at most one older neighbour (a
+        // boundary, a mislabelled trial), which outcome-aware decay
+        // handles: no test needed.
+        if neighbours.len() >= change_test::MIN_OBSOLETE
+            && (alarmed || self.changed_around(x, success, m, recent_from))
+        {
+            for nb in neighbours.iter() {
+                self.delete(nb.slot);
+            }
+            return neighbours.len();
+        }
+        0
+    }
+
+    /// Improved variant: predicts the new outcome from the majority of its
+    /// m nearest `neighbours` (rim at `d2_m`) before it is stored, and
+    /// records the miss in the [`prequential_alarm`] if the observation is
+    /// inside the store's support, which it returns.
+    fn test_then_train(
+        &mut self,
+        neighbours: &[Neighbour],
+        d2_m: f64,
+        success: bool,
+        params: &LearnerValidParams,
+    ) -> bool {
+        if !self.alarm.supported(d2_m, params.beta()) {
+            return false;
+        }
+        let successes = neighbours
+            .iter()
+            .filter(|nb| self.successes[nb.slot as usize])
+            .count();
+        let failures = neighbours.len() - successes;
+        let missed = successes != failures && (successes > failures) != success;
+        self.alarm.record(
+            missed,
+            prequential_alarm::window(params.beta()),
+            prequential_alarm::baseline_rate(params.beta()),
+        );
+        true
     }
 
     /// Ids from this one on count as recent for the [`change_test`].
@@ -418,6 +488,35 @@ mod tests {
         );
         // Away from the patch nothing is forgotten, in either variant.
         assert_eq!((far_paper, far_improved), (far, far_i));
+    }
+
+    #[test]
+    fn a_world_that_changes_everywhere_loses_its_old_evidence_within_a_window() {
+        // 2000 successes over the unit square, then every trial fails: the
+        // gripper jams. The change alarm clears the old successes at the
+        // pace of the new trials, far sooner than the local test alone
+        // (seed 11: 159 of 774 left; 441 without the alarm; paper 680).
+        let old_left = |variant| {
+            let params = LearnerParams::default().variant(variant).check().unwrap();
+            let mut rng = ChaCha8Rng::seed_from_u64(11);
+            let mut store = ExemplarStore::new(2);
+            for _ in 0..2000 {
+                store
+                    .observe(&[rng.random(), rng.random()], true, &params)
+                    .unwrap();
+            }
+            let before = store.len();
+            for _ in 0..100 {
+                store
+                    .observe(&[rng.random(), rng.random()], false, &params)
+                    .unwrap();
+            }
+            (store.iter().filter(|e| e.success).count(), before)
+        };
+        let (paper, before) = old_left(Variant::Paper);
+        let (improved, _) = old_left(Variant::Improved);
+        assert!(improved * 2 <= before, "improved kept {improved} of {before}");
+        assert!(improved * 3 <= paper * 2, "improved {improved}, paper {paper}");
     }
 
     #[test]

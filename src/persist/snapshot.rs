@@ -5,10 +5,15 @@ use super::codec::{Decoder, Encoder};
 use super::entry::{params_text, parse_params};
 use crate::core::LearnerValidParams;
 use crate::core::forgetting::StoreParts;
+use crate::core::forgetting::prequential_alarm::AlarmParts;
 
 /// Format version of [`Snapshot::encode`]; bumped on any layout change.
 ///
-/// Version 3 stores each source's seen trial ids as runs of consecutive ids
+/// Version 4 adds each store's change alarm (the improved variant's recent
+/// prediction misses, their baseline and the typical neighbourhood radius);
+/// a version 2 or 3 snapshot is read with the alarm empty, so under
+/// `variant = improved` its first window of observations after the restart
+/// raises no alarm. Version 3 stores each source's seen trial ids as runs of consecutive ids
 /// (a robot numbering its trials 1, 2, 3, ... costs 16 bytes instead of 8 per
 /// id); version 2, a list of ids, is still read. Version 2 added each
 /// store's recently-reached state (the improved variant's neighbourhood
@@ -16,7 +21,7 @@ use crate::core::forgetting::StoreParts;
 /// state continues differently from the journal under `variant = improved`,
 /// so the journal (after an older readable snapshot, or from the start) is
 /// replayed instead, once, and the next snapshot is written in this version.
-pub const SNAPSHOT_VERSION: u32 = 3;
+pub const SNAPSHOT_VERSION: u32 = 4;
 
 /// Oldest format version [`Snapshot::decode`] reads.
 pub const OLDEST_READABLE_VERSION: u32 = 2;
@@ -135,7 +140,7 @@ impl Snapshot {
                 orientation: d.str()?,
                 approach: d.str()?,
                 observations: d.u64()?,
-                store: decode_store(&mut d)?,
+                store: decode_store(&mut d, version)?,
             });
         }
         let mut sources = Vec::new();
@@ -225,9 +230,17 @@ fn encode_store(e: &mut Encoder, s: &StoreParts) {
     for &f in &s.free {
         e.u32(f);
     }
+    e.len(s.alarm.recent.len());
+    for &missed in &s.alarm.recent {
+        e.u8(u8::from(missed));
+    }
+    for value in [s.alarm.baseline, s.alarm.log_d2_m] {
+        e.u8(u8::from(value.is_some()));
+        e.f64(value.unwrap_or(0.0));
+    }
 }
 
-fn decode_store(d: &mut Decoder<'_>) -> Result<StoreParts, String> {
+fn decode_store(d: &mut Decoder<'_>, version: u32) -> Result<StoreParts, String> {
     let dims = d.len(8)?;
     let next_id = d.u64()?;
     let clock = d.u64()?;
@@ -243,6 +256,7 @@ fn decode_store(d: &mut Decoder<'_>) -> Result<StoreParts, String> {
         next_id,
         clock,
         reached: Vec::with_capacity(n),
+        alarm: AlarmParts::default(),
     };
     for _ in 0..n {
         s.alive.push(d.bool()?);
@@ -256,6 +270,18 @@ fn decode_store(d: &mut Decoder<'_>) -> Result<StoreParts, String> {
     }
     for _ in 0..d.len(4)? {
         s.free.push(d.u32()?);
+    }
+    if version >= 4 {
+        for _ in 0..d.len(1)? {
+            s.alarm.recent.push(d.bool()?);
+        }
+        let mut optional = || -> Result<Option<f64>, String> {
+            let present = d.bool()?;
+            let value = d.f64()?;
+            Ok(present.then_some(value))
+        };
+        s.alarm.baseline = optional()?;
+        s.alarm.log_d2_m = optional()?;
     }
     Ok(s)
 }
@@ -293,7 +319,7 @@ mod tests {
 
     #[test]
     fn a_version_2_list_of_ids_is_read_as_runs() {
-        // Version 3 without sources ends in the source count (8 bytes);
+        // Without sources, a snapshot ends in the source count (8 bytes);
         // a version 2 body is the same up to there, then lists single ids.
         let mut body = snapshot(Vec::new()).encode();
         body.truncate(body.len() - 8);
@@ -333,11 +359,57 @@ mod tests {
         }
     }
 
+    fn with_map(alarm: AlarmParts) -> Snapshot {
+        let params = crate::core::LearnerParams::default()
+            .variant(crate::core::Variant::Improved)
+            .check()
+            .expect("valid");
+        let mut store = crate::core::forgetting::ExemplarStore::new(1);
+        for i in 0..5 {
+            store
+                .observe(&[f64::from(i)], i % 2 == 0, &params)
+                .expect("finite");
+        }
+        let mut parts = store.to_parts();
+        parts.alarm = alarm;
+        let mut s = snapshot(Vec::new());
+        s.maps.push(MapSnapshot {
+            orientation: "z_up".into(),
+            approach: "z".into(),
+            observations: 5,
+            store: parts,
+        });
+        s
+    }
+
     #[test]
-    fn versions_outside_2_to_3_are_passed_over_with_the_reason() {
+    fn a_stores_change_alarm_round_trips() {
+        let s = with_map(AlarmParts {
+            recent: vec![true, false, false, true],
+            baseline: Some(0.125),
+            log_d2_m: Some(-3.5),
+        });
+        assert_eq!(Snapshot::decode(&s.encode()), Ok(s));
+    }
+
+    #[test]
+    fn a_version_3_store_is_read_with_an_empty_alarm() {
+        // Version 3 ends each store after its free list; version 4 adds the
+        // alarm: an empty window (8 bytes) and two absent values (2 × 9).
+        let s = with_map(AlarmParts::default());
+        let mut body = s.encode();
+        let tail = body.split_off(body.len() - 8); // the source count
+        body.truncate(body.len() - 8 - 2 * 9);
+        body.extend_from_slice(&tail);
+        body[8..12].copy_from_slice(&3u32.to_le_bytes());
+        assert_eq!(Snapshot::decode(&body), Ok(s));
+    }
+
+    #[test]
+    fn versions_outside_2_to_4_are_passed_over_with_the_reason() {
         assert!(unreadable_version(1).contains("older program"));
-        assert!(unreadable_version(4).contains("newer program"));
-        assert!(readable_version(2) && readable_version(3));
-        assert!(!readable_version(1) && !readable_version(4));
+        assert!(unreadable_version(5).contains("newer program"));
+        assert!(readable_version(2) && readable_version(3) && readable_version(4));
+        assert!(!readable_version(1) && !readable_version(5));
     }
 }

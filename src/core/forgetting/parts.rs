@@ -3,6 +3,7 @@
 //! of [`ExemplarStore::iter`] and hence the same training sets and trees.
 
 use super::ExemplarStore;
+use super::prequential_alarm::{AlarmParts, PrequentialAlarm};
 use super::recently_reached::RecentlyReached;
 use crate::core::exemplar::check_point;
 use crate::core::neighbours::NeighbourIndex;
@@ -38,6 +39,8 @@ pub struct StoreParts {
     /// slots; they are kept under the paper's rules too, so a switch of
     /// variant continues exactly.
     pub reached: Vec<Option<u64>>,
+    /// The improved variant's change alarm (empty under the paper's rules).
+    pub alarm: AlarmParts,
 }
 
 impl ExemplarStore {
@@ -55,6 +58,7 @@ impl ExemplarStore {
             next_id: self.next_id,
             clock,
             reached,
+            alarm: self.alarm.to_parts(),
         }
     }
 
@@ -74,6 +78,7 @@ impl ExemplarStore {
             next_id,
             clock,
             reached,
+            alarm,
         } = parts;
         let mut store = ExemplarStore::new(dims);
         store.locations = locations;
@@ -84,6 +89,7 @@ impl ExemplarStore {
         store.free = free;
         store.next_id = next_id;
         store.recent = RecentlyReached::from_parts(clock, &reached);
+        store.alarm = PrequentialAlarm::from_parts(alarm);
         let live: Vec<u32> = (0..store.alive.len() as u32)
             .filter(|&s| store.alive[s as usize])
             .collect();
@@ -100,6 +106,7 @@ impl ExemplarStore {
 }
 
 fn check_parts(p: &StoreParts) -> Result<(), String> {
+    p.alarm.check()?;
     let n = p.alive.len();
     if p.dims == 0 {
         return Err("a store needs at least one attribute".into());

@@ -1,0 +1,212 @@
+//! A store-wide change alarm from prequential error, the improved variant's
+//! answer to an abrupt change over a whole densely sampled region.
+//!
+//! The [`change_test`](super::change_test) reads one neighbourhood, so it
+//! needs several recent exemplars there before it can speak: at a store of
+//! N it waits for about 3·N/(4m) new observations. After the gripper jams,
+//! the world changes everywhere at once, and every region waits that long.
+//! What says more, and sooner, is how often the store has been wrong lately:
+//! each new observation is first predicted by the majority of its m nearest
+//! (test, then train). When the recent misses rise far above their long-run
+//! rate the world has changed somewhere in the sampled region, and until
+//! they fall back the older exemplars that a new observation contradicts
+//! within its own neighbourhood are deleted at once, as a positive change
+//! test would.
+//!
+//! Deleting reaches the [`REACH`]·m nearest, not only eq. 4's m: the
+//! change is known, and m is small (β·N, about 8), so the m nearest alone
+//! clear an old region at the pace of its sampling. Twice that still stays
+//! inside the region the new observation samples (the locality tests of
+//! `forgetting` and `tests/core_improved.rs` hold; four times does not).
+//!
+//! Only observations inside the store's support count and act: those whose
+//! m-th neighbour is no farther than [`SUPPORT`] times the typical distance.
+//! The first observations of a newly sampled region are far from every
+//! stored exemplar; their misses say nothing about change, and their
+//! neighbourhoods reach into regions they know nothing of.
+
+/// How much farther than typical (in distance) an observation's m-th
+/// neighbour may be for it to count as inside the store's support.
+pub const SUPPORT: f64 = 2.0;
+
+/// Under an alarm, the older contradicting exemplars among this many times
+/// m nearest are deleted (2·m: jam mean error 0.031 → 0.023 on the drift
+/// streams; 4·m reaches outside a changed patch).
+pub const REACH: usize = 2;
+
+/// z above which recent misses count as a change: stationary label noise
+/// at a 15 % miss rate crosses it about once per 30 000 windows.
+pub const Z_ALARM: f64 = 4.0;
+
+/// Supported observations the recent miss rate is taken over: ⌈1/(2β)⌉,
+/// half the time in which new observations reach each exemplar once.
+pub fn window(beta: f64) -> usize {
+    (0.5 / beta).ceil() as usize
+}
+
+/// Rate at which the baseline follows the misses that leave the window:
+/// over ten windows.
+pub fn baseline_rate(beta: f64) -> f64 {
+    1.0 / (10 * window(beta)) as f64
+}
+
+/// Misses of the last `window` supported observations against their
+/// long-run rate, and the typical neighbourhood radius.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct PrequentialAlarm {
+    /// Miss or not, per recent supported observation, oldest first.
+    recent: std::collections::VecDeque<bool>,
+    misses: u32,
+    /// Long-run miss rate of the observations that left `recent`.
+    baseline: Option<f64>,
+    /// Running mean of ln d²_m over all observations (geometric, so one far
+    /// observation moves it little).
+    log_d2_m: Option<f64>,
+}
+
+/// The alarm's state as plain data, for saving a store (see `StoreParts`).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct AlarmParts {
+    /// Miss or not, per recent supported observation, oldest first.
+    pub recent: Vec<bool>,
+    /// Long-run miss rate, once an observation has left the window.
+    pub baseline: Option<f64>,
+    /// Running mean of ln d²_m, once there was an observation.
+    pub log_d2_m: Option<f64>,
+}
+
+impl AlarmParts {
+    /// Whether the values are ones an alarm can hold.
+    pub fn check(&self) -> Result<(), String> {
+        if self.baseline.is_some_and(|b| !(0.0..=1.0).contains(&b)) {
+            return Err(format!("alarm baseline {:?} is outside [0, 1]", self.baseline));
+        }
+        if self.log_d2_m.is_some_and(|l| !l.is_finite()) {
+            return Err(format!("alarm radius {:?} is not finite", self.log_d2_m));
+        }
+        if u32::try_from(self.recent.len()).is_err() {
+            return Err("alarm window is too long".into());
+        }
+        Ok(())
+    }
+}
+
+impl PrequentialAlarm {
+    /// The state as plain data.
+    pub fn to_parts(&self) -> AlarmParts {
+        AlarmParts {
+            recent: self.recent.iter().copied().collect(),
+            baseline: self.baseline,
+            log_d2_m: self.log_d2_m,
+        }
+    }
+
+    /// The alarm of checked parts ([`AlarmParts::check`]).
+    pub fn from_parts(parts: AlarmParts) -> Self {
+        Self {
+            misses: parts.recent.iter().filter(|&&m| m).count() as u32,
+            recent: parts.recent.into(),
+            baseline: parts.baseline,
+            log_d2_m: parts.log_d2_m,
+        }
+    }
+
+    /// Whether an observation whose m-th neighbour lies at squared distance
+    /// `d2_m` is inside the support; updates the typical radius with rate `rate`.
+    pub fn supported(&mut self, d2_m: f64, rate: f64) -> bool {
+        let ln = d2_m.max(f64::MIN_POSITIVE).ln();
+        let typical = *self.log_d2_m.get_or_insert(ln);
+        self.log_d2_m = Some(typical + rate * (ln - typical));
+        ln <= typical + 2.0 * SUPPORT.ln()
+    }
+
+    /// Records whether a supported observation was `missed`, in a window of
+    /// `window` observations whose leavers feed the baseline at `rate`.
+    pub fn record(&mut self, missed: bool, window: usize, rate: f64) {
+        self.recent.push_back(missed);
+        self.misses += u32::from(missed);
+        while self.recent.len() > window {
+            // The first baseline is the first full window's rate, not one
+            // observation's 0 or 1.
+            let first = f64::from(self.misses) / self.recent.len() as f64;
+            let left = self.recent.pop_front().is_some_and(|m| m);
+            self.misses -= u32::from(left);
+            let p = f64::from(u8::from(left));
+            self.baseline = Some(self.baseline.map_or(first, |base| base + rate * (p - base)));
+        }
+    }
+
+    /// Whether the recent misses are significantly above the baseline.
+    pub fn raised(&self) -> bool {
+        let (Some(base), n) = (self.baseline, self.recent.len()) else {
+            return false;
+        };
+        let n = n as f64;
+        // A rate estimated as 0 still has a miss in it now and then.
+        let p = base.max(1.0 / n);
+        let recent = f64::from(self.misses) / n;
+        (recent - p) / (p * (1.0 - p) / n).sqrt() > Z_ALARM
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn a_jump_in_misses_raises_it_and_steady_noise_does_not() {
+        let mut alarm = PrequentialAlarm::default();
+        for i in 0..1000 {
+            alarm.record(i % 7 == 0, 50, 0.002);
+            assert!(!alarm.raised(), "steady 14 % misses raised it at {i}");
+        }
+        // A jam: most predictions fail from now on.
+        for _ in 0..15 {
+            alarm.record(true, 50, 0.002);
+        }
+        assert!(alarm.raised());
+    }
+
+    #[test]
+    fn a_store_that_was_never_wrong_is_alarmed_by_a_few_misses() {
+        let mut alarm = PrequentialAlarm::default();
+        for _ in 0..200 {
+            alarm.record(false, 50, 0.002);
+        }
+        for _ in 0..4 {
+            alarm.record(true, 50, 0.002);
+        }
+        assert!(!alarm.raised(), "4 in 50 against a floor of 1 in 50");
+        for _ in 0..3 {
+            alarm.record(true, 50, 0.002);
+        }
+        assert!(alarm.raised());
+    }
+
+    #[test]
+    fn parts_round_trip() {
+        let mut alarm = PrequentialAlarm::default();
+        for i in 0..120 {
+            alarm.supported(1e-3 * f64::from(i % 5 + 1), 0.01);
+            alarm.record(i % 3 == 0, 50, 0.002);
+        }
+        let parts = alarm.to_parts();
+        assert!(parts.check().is_ok());
+        assert_eq!(PrequentialAlarm::from_parts(parts), alarm);
+        let bad = AlarmParts {
+            baseline: Some(f64::NAN),
+            ..AlarmParts::default()
+        };
+        assert!(bad.check().is_err());
+    }
+
+    #[test]
+    fn far_observations_are_outside_the_support() {
+        let mut alarm = PrequentialAlarm::default();
+        for _ in 0..100 {
+            assert!(alarm.supported(1e-4, 0.01));
+        }
+        assert!(alarm.supported(3.9e-4, 0.01));
+        assert!(!alarm.supported(1e-2, 0.01));
+    }
+}
