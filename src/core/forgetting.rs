@@ -172,16 +172,23 @@ impl ExemplarStore {
         };
         self.index.nearest(&points, x, m, &mut neighbours);
         let d2_m = neighbours.last().map_or(0.0, |nb| nb.d2);
-        // Only the improved variant reads the neighbourhood's outcomes.
-        let kind = match params.variant() {
-            Variant::Paper => None,
-            Variant::Improved => Some(outcome_aware::Neighbourhood::of(
-                neighbours.iter().map(|nb| self.successes[nb.slot as usize]),
-                success,
-            )),
+        // Only the improved variant reads the neighbourhood's outcomes: how
+        // many agree with the new one decides both the decay rate and
+        // whether the store predicted it.
+        let (kind, supported) = match params.variant() {
+            Variant::Paper => (None, false),
+            Variant::Improved => {
+                let agreeing = neighbours
+                    .iter()
+                    .filter(|nb| self.successes[nb.slot as usize] == success)
+                    .count();
+                let kind = outcome_aware::Neighbourhood::of(agreeing, neighbours.len());
+                (
+                    Some(kind),
+                    self.test_then_train(agreeing, neighbours.len(), d2_m, params),
+                )
+            }
         };
-        let supported =
-            params.variant() == Variant::Improved && self.test_then_train(&neighbours, d2_m, success, params);
         let mut deleted = 0;
         for nb in &neighbours {
             self.recent.reach(nb.slot);
@@ -261,26 +268,16 @@ impl ExemplarStore {
         0
     }
 
-    /// Improved variant: predicts the new outcome from the majority of its
-    /// m nearest `neighbours` (rim at `d2_m`) before it is stored, and
-    /// records the miss in the [`prequential_alarm`] if the observation is
+    /// Improved variant: whether the majority of the new observation's m
+    /// nearest (`agreeing` of `m` have its outcome, rim at `d2_m`) predicted
+    /// it, recorded in the [`prequential_alarm`] if the observation is
     /// inside the store's support, which it returns.
-    fn test_then_train(
-        &mut self,
-        neighbours: &[Neighbour],
-        d2_m: f64,
-        success: bool,
-        params: &LearnerValidParams,
-    ) -> bool {
+    fn test_then_train(&mut self, agreeing: usize, m: usize, d2_m: f64, params: &LearnerValidParams) -> bool {
         if !self.alarm.supported(d2_m, params.beta()) {
             return false;
         }
-        let successes = neighbours
-            .iter()
-            .filter(|nb| self.successes[nb.slot as usize])
-            .count();
-        let failures = neighbours.len() - successes;
-        let missed = successes != failures && (successes > failures) != success;
+        // A tied vote predicts nothing, so it misses nothing.
+        let missed = 2 * agreeing < m;
         self.alarm.record(
             missed,
             prequential_alarm::window(params.beta()),

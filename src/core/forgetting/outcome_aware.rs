@@ -35,10 +35,10 @@ pub enum Neighbourhood {
 }
 
 impl Neighbourhood {
-    /// The kind of a neighbourhood whose stored outcomes are `outcomes`,
-    /// for the new outcome `success`.
-    pub fn of(mut outcomes: impl Iterator<Item = bool>, success: bool) -> Self {
-        if outcomes.all(|o| o == success) {
+    /// The kind of a neighbourhood of `total` exemplars of which `agreeing`
+    /// have the new observation's outcome.
+    pub fn of(agreeing: usize, total: usize) -> Self {
+        if agreeing == total {
             Self::Agreeing
         } else {
             Self::Mixed
@@ -88,10 +88,10 @@ mod tests {
 
     #[test]
     fn one_contradiction_makes_a_neighbourhood_mixed() {
-        assert_eq!(Neighbourhood::of([true, true].into_iter(), true), Agreeing);
-        assert_eq!(Neighbourhood::of([true, false].into_iter(), true), Mixed);
-        assert_eq!(Neighbourhood::of([false].into_iter(), true), Mixed);
-        assert_eq!(Neighbourhood::of(std::iter::empty(), false), Agreeing);
+        assert_eq!(Neighbourhood::of(2, 2), Agreeing);
+        assert_eq!(Neighbourhood::of(1, 2), Mixed);
+        assert_eq!(Neighbourhood::of(0, 1), Mixed);
+        assert_eq!(Neighbourhood::of(0, 0), Agreeing);
     }
 
     #[test]
