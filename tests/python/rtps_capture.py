@@ -169,16 +169,28 @@ class Capture:
                 parts.append((acked - sent) / 1e9)
         return parts
 
+    def samples_between(self, writer_entity, sn, start, end):
+        """(writer GUID, time) of each DATA of sample `sn` by a writer with
+        entity id `writer_entity` (hex) first sent between `start` and `end`
+        (wall-clock ns). Safe while capturing: it reads a copy."""
+        return [(writer, t) for (writer, n), t in list(self.samples.items())
+                if n == sn and writer.endswith(writer_entity) and start <= t <= end]
+
+    def first_acknack(self, writer, sn, after, reader_vendor):
+        """Time of the first ACKNACK from a `reader_vendor` participant to
+        `writer` (GUID) at or after `after` that passes sample `sn`; None if
+        none was seen."""
+        acked = [when for when, reader, w, base in list(self.acknacks)
+                 if w == writer and reader.startswith(reader_vendor) and base > sn and when >= after]
+        return min(acked, default=None)
+
     def acknowledgement_between(self, writer_entity, sn, start, end, reader_vendor):
         """Seconds from the DATA of sample `sn` of a writer with entity id
         `writer_entity` (hex), sent between `start` and `end` (wall-clock ns),
         to the first ACKNACK of a `reader_vendor` participant that passes it;
         None if no such DATA or ACKNACK was seen."""
-        sent = [(writer, t) for (writer, n), t in self.samples.items()
-                if n == sn and writer.endswith(writer_entity) and start <= t <= end]
-        for writer, t in sent:
-            acked = [when for when, reader, w, base in self.acknacks
-                     if w == writer and reader.startswith(reader_vendor) and base > sn and when >= t]
-            if acked:
-                return (min(acked) - t) / 1e9
+        for writer, t in self.samples_between(writer_entity, sn, start, end):
+            acked = self.first_acknack(writer, sn, t, reader_vendor)
+            if acked is not None:
+                return (acked - t) / 1e9
         return None
