@@ -453,19 +453,29 @@ mod tests {
         );
     }
 
+    /// A store of the given variant after 2000 successes uniform over the
+    /// unit square, with its parameters and the generator to go on with.
+    fn unit_square_of_successes(
+        variant: Variant,
+        seed: u64,
+    ) -> (ExemplarStore, LearnerValidParams, ChaCha8Rng) {
+        let params = LearnerParams::default().variant(variant).check().unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        let mut store = ExemplarStore::new(2);
+        for _ in 0..2000 {
+            store
+                .observe(&[rng.random(), rng.random()], true, &params)
+                .unwrap();
+        }
+        (store, params, rng)
+    }
+
     #[test]
     fn a_changed_patch_loses_its_old_evidence_and_nothing_else() {
         // 2000 successes over the unit square, then the world changes in the
         // patch [0.4, 0.6]^2 only: 20 failures there.
         let survivors = |variant| {
-            let params = LearnerParams::default().variant(variant).check().unwrap();
-            let mut rng = ChaCha8Rng::seed_from_u64(5);
-            let mut store = ExemplarStore::new(2);
-            for _ in 0..2000 {
-                store
-                    .observe(&[rng.random(), rng.random()], true, &params)
-                    .unwrap();
-            }
+            let (mut store, params, mut rng) = unit_square_of_successes(variant, 5);
             let in_patch = |p: &[f64]| p.iter().all(|v| (0.4..0.6).contains(v));
             let far = |p: &[f64]| p.iter().any(|v| !(0.3..0.7).contains(v));
             let far_before: Vec<u64> = store.iter().filter(|e| far(e.location)).map(|e| e.id).collect();
@@ -494,14 +504,7 @@ mod tests {
         // pace of the new trials, far sooner than the local test alone
         // (seed 11: 159 of 774 left; 441 without the alarm; paper 680).
         let old_left = |variant| {
-            let params = LearnerParams::default().variant(variant).check().unwrap();
-            let mut rng = ChaCha8Rng::seed_from_u64(11);
-            let mut store = ExemplarStore::new(2);
-            for _ in 0..2000 {
-                store
-                    .observe(&[rng.random(), rng.random()], true, &params)
-                    .unwrap();
-            }
+            let (mut store, params, mut rng) = unit_square_of_successes(variant, 11);
             let before = store.len();
             for _ in 0..100 {
                 store
