@@ -5,6 +5,7 @@
 //! flat side array, so a query is a pointer-free walk with no allocation.
 
 mod build;
+mod discriminant;
 mod empty_regions;
 pub mod vote;
 
@@ -28,6 +29,9 @@ pub struct DarlingTree {
     exemplars: usize,
     /// Improved variant: the exemplars whose nearest vote decides `feasible`.
     vote: Option<vote::Vote>,
+    /// Improved variant: the class-aware splits that decide `feasible`
+    /// where their leaf holds enough exemplars.
+    discriminant: Option<discriminant::Discriminant>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -65,9 +69,11 @@ pub struct Label {
 
 /// What the tree says about one query point.
 ///
-/// Under the improved variant `feasible` is the vote of the stored
-/// exemplars nearest the query ([`vote`]); `interval`, `support` and
-/// `successes` always describe the region.
+/// Under the improved variant `feasible` is the label of the query's leaf
+/// among the class-aware splits (`discriminant`) where that leaf is pure and
+/// holds enough exemplars, and the vote of the stored exemplars nearest the
+/// query ([`vote`]) elsewhere; `interval`, `support` and `successes` always
+/// describe the DARLING region.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prediction<'t> {
     /// Whether a grasp is predicted to succeed.
@@ -130,10 +136,12 @@ impl DarlingTree {
         let Node::Leaf(label) = self.nodes[id] else {
             unreachable!("leaf_of returns leaves")
         };
-        // A tied vote (a store of fewer than nine, evenly split) keeps the region's label.
-        let voted = self.vote.as_ref().and_then(|v| v.majority(query));
+        // A small discriminant leaf defers to the vote; a tied vote (a store
+        // of fewer than nine, evenly split) keeps the region's label.
+        let decided = self.discriminant.as_ref().and_then(|t| t.decide(query));
+        let voted = || self.vote.as_ref().and_then(|v| v.majority(query));
         Prediction {
-            feasible: voted.unwrap_or(label.feasible),
+            feasible: decided.or_else(voted).unwrap_or(label.feasible),
             interval: label.interval,
             support: label.support,
             successes: label.successes,

@@ -27,6 +27,7 @@ impl<'a> Builder<'a> {
     pub(super) fn new(set: &'a TrainingSet, params: &'a LearnerValidParams) -> Self {
         let dims = set.dims();
         let leaves_hint = set.len() / params.bin_size().get() + 1;
+        let improved = params.variant() == Variant::Improved;
         Self {
             set,
             params,
@@ -37,7 +38,8 @@ impl<'a> Builder<'a> {
                 split_dims: Vec::new(),
                 kd_leaves: Vec::with_capacity(leaves_hint),
                 exemplars: set.len(),
-                vote: (params.variant() == Variant::Improved).then(|| super::vote::Vote::build(set)),
+                vote: improved.then(|| super::vote::Vote::build(set)),
+                discriminant: improved.then(|| super::discriminant::Discriminant::build(set)),
             },
             scratch: Vec::with_capacity(set.len()),
             starts: Vec::new(),
@@ -281,7 +283,7 @@ impl<'a> Builder<'a> {
 }
 
 /// Maps a float to an integer with the same order as `f64::total_cmp`.
-fn ordered_bits(v: f64) -> u64 {
+pub(super) fn ordered_bits(v: f64) -> u64 {
     let bits = v.to_bits();
     if bits >> 63 == 1 { !bits } else { bits | (1 << 63) }
 }
@@ -294,7 +296,7 @@ const EMPTY: Label = Label {
 };
 
 /// A threshold strictly above `below` and at most `above` (below < above).
-fn split_between(below: f64, above: f64) -> f64 {
+pub(super) fn split_between(below: f64, above: f64) -> f64 {
     let t = midpoint(below, above);
     if t > below && t <= above { t } else { above }
 }

@@ -1,4 +1,6 @@
-//! The improved variant's answer: a vote of the exemplars nearest the query.
+//! The improved variant's answer where its class-aware splits
+//! ([`super::discriminant`]) leave it open: a vote of the exemplars nearest
+//! the query.
 //!
 //! A DARLING region is labelled from its own exemplars only. Near a boundary
 //! the 2^k splits end in regions of one or two exemplars, each determinate
