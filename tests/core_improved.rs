@@ -205,3 +205,45 @@ fn the_nearest_exemplars_vote_beats_the_regions_labels_under_label_noise() {
         );
     }
 }
+
+#[test]
+fn after_a_change_new_evidence_answers_where_it_lies_and_old_knowledge_elsewhere() {
+    // Before: success iff x0 < 0.6, sampled over the whole square. Then the
+    // world changes (success iff 0.2 <= x0 < 0.6) and only the lower half
+    // is sampled; the upper half keeps the old concept as far as anyone knows.
+    let before = |x: &[f64; 2]| x[0] < 0.6;
+    let after = |x: &[f64; 2]| (0.2..0.6).contains(&x[0]);
+    let run = |variant| {
+        let mut rng = ChaCha8Rng::seed_from_u64(21);
+        let mut learner = Learner::new(2, params(variant)).unwrap();
+        for _ in 0..2000 {
+            let x = [rng.random::<f64>(), rng.random::<f64>()];
+            learner.observe_and_rebuild(&x, before(&x)).unwrap();
+        }
+        for _ in 0..150 {
+            let x = [rng.random::<f64>(), rng.random_range(0.0..0.5)];
+            learner.observe_and_rebuild(&x, after(&x)).unwrap();
+        }
+        let lower: Vec<[f64; 2]> = (0..400)
+            .map(|_| [rng.random_range(0.0..0.2), rng.random_range(0.05..0.45)])
+            .collect();
+        let upper: Vec<[f64; 2]> = (0..400)
+            .map(|_| [rng.random_range(0.0..0.2), rng.random_range(0.8..1.0)])
+            .collect();
+        (error(&learner, &lower, after), error(&learner, &upper, before))
+    };
+    let (paper_lower, paper_upper) = run(Variant::Paper);
+    let (lower, upper) = run(Variant::Improved);
+    // Where grasps now fail, 150 trials after the change (paper: most still
+    // answered as successes).
+    assert!(
+        lower < 0.05,
+        "changed region: improved {lower}, paper {paper_lower}"
+    );
+    assert!(paper_lower > 0.3, "the paper variant is slower: {paper_lower}");
+    // Where nothing was tried since, the old answers stand, as in the paper.
+    assert!(
+        upper < 0.05,
+        "unsampled region: improved {upper}, paper {paper_upper}"
+    );
+}

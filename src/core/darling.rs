@@ -7,6 +7,7 @@
 mod build;
 mod discriminant;
 mod empty_regions;
+mod since_change;
 pub mod vote;
 
 use super::error::CoreError;
@@ -32,6 +33,9 @@ pub struct DarlingTree {
     /// Improved variant: the class-aware splits that decide `feasible`
     /// where their leaf holds enough exemplars.
     discriminant: Option<discriminant::Discriminant>,
+    /// Improved variant, during a change episode: the evidence since the
+    /// change, which answers where it covers the query.
+    since_change: Option<since_change::SinceChange>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -136,12 +140,14 @@ impl DarlingTree {
         let Node::Leaf(label) = self.nodes[id] else {
             unreachable!("leaf_of returns leaves")
         };
-        // A small discriminant leaf defers to the vote; a tied vote (a store
-        // of fewer than nine, evenly split) keeps the region's label.
-        let decided = self.discriminant.as_ref().and_then(|t| t.decide(query));
+        // Evidence since a change answers where it covers the query; a small
+        // discriminant leaf defers to the vote; a tied vote (a store of fewer
+        // than nine, evenly split) keeps the region's label.
+        let since = self.since_change.as_ref().and_then(|s| s.answer(query));
+        let decided = || self.discriminant.as_ref().and_then(|t| t.decide(query));
         let voted = || self.vote.as_ref().and_then(|v| v.majority(query));
         Prediction {
-            feasible: decided.or_else(voted).unwrap_or(label.feasible),
+            feasible: since.or_else(decided).or_else(voted).unwrap_or(label.feasible),
             interval: label.interval,
             support: label.support,
             successes: label.successes,

@@ -25,6 +25,8 @@ pub struct TrainingSet {
     dims: usize,
     locations: Vec<f64>,
     successes: Vec<bool>,
+    /// The part stored since the store's change alarm was raised, if any.
+    since_change: Option<Box<TrainingSet>>,
 }
 
 impl TrainingSet {
@@ -34,6 +36,7 @@ impl TrainingSet {
             dims,
             locations: Vec::new(),
             successes: Vec::new(),
+            since_change: None,
         }
     }
 
@@ -43,6 +46,7 @@ impl TrainingSet {
             dims,
             locations: Vec::with_capacity(n * dims),
             successes: Vec::with_capacity(n),
+            since_change: None,
         }
     }
 
@@ -57,6 +61,20 @@ impl TrainingSet {
     pub(crate) fn push_unchecked(&mut self, location: &[f64], success: bool) {
         self.locations.extend_from_slice(location);
         self.successes.push(success);
+    }
+
+    /// The exemplars of this set stored since the store's change alarm
+    /// (the improved variant's) was raised, while older ones remain: the
+    /// improved tree lets them answer where they cover a query.
+    pub fn since_change(&self) -> Option<&TrainingSet> {
+        self.since_change.as_deref()
+    }
+
+    /// Marks `since` (a subset of this set over the same attributes) as the
+    /// evidence since a change.
+    pub fn set_since_change(&mut self, since: TrainingSet) {
+        debug_assert_eq!(since.dims, self.dims);
+        self.since_change = Some(Box::new(since));
     }
 
     /// Number of attributes.

@@ -283,6 +283,7 @@ impl ExemplarStore {
             prequential_alarm::window(params.beta()),
             prequential_alarm::baseline_rate(params.beta()),
         );
+        self.alarm.track_episode(self.next_id, params.beta());
         true
     }
 
@@ -399,10 +400,24 @@ impl ExemplarStore {
     }
 
     /// Locations and outcomes of the stored exemplars, for building a tree.
+    ///
+    /// During a change episode of the improved variant's alarm
+    /// ([`prequential_alarm::Episode`]) the set also carries the exemplars
+    /// stored since it began ([`TrainingSet::since_change`]), when older
+    /// ones remain beside them.
     pub fn training_set(&self) -> TrainingSet {
         let mut set = TrainingSet::with_capacity(self.dims, self.len());
         for e in self.iter() {
             set.push_unchecked(e.location, e.success);
+        }
+        if let Some(episode) = self.alarm.episode() {
+            let mut since = TrainingSet::new(self.dims);
+            for e in self.iter().filter(|e| e.id >= episode.start) {
+                since.push_unchecked(e.location, e.success);
+            }
+            if since.len() < set.len() {
+                set.set_since_change(since);
+            }
         }
         set
     }

@@ -5,11 +5,14 @@ use super::codec::{Decoder, Encoder};
 use super::entry::{params_text, parse_params};
 use crate::core::LearnerValidParams;
 use crate::core::forgetting::StoreParts;
-use crate::core::forgetting::prequential_alarm::AlarmParts;
+use crate::core::forgetting::prequential_alarm::{AlarmParts, Episode};
 
 /// Format version of [`Snapshot::encode`]; bumped on any layout change.
 ///
-/// Version 4 adds each store's change alarm (the improved variant's recent
+/// Version 5 adds each store's change episode (the improved variant's
+/// evidence since a change); a version 4 snapshot is read with none, so
+/// after the restart the whole store answers until the alarm is raised
+/// again. Version 4 adds each store's change alarm (the improved variant's recent
 /// prediction misses, their baseline and the typical neighbourhood radius);
 /// a version 2 or 3 snapshot is read with the alarm empty, so under
 /// `variant = improved` its first window of observations after the restart
@@ -21,7 +24,7 @@ use crate::core::forgetting::prequential_alarm::AlarmParts;
 /// state continues differently from the journal under `variant = improved`,
 /// so the journal (after an older readable snapshot, or from the start) is
 /// replayed instead, once, and the next snapshot is written in this version.
-pub const SNAPSHOT_VERSION: u32 = 4;
+pub const SNAPSHOT_VERSION: u32 = 5;
 
 /// Oldest format version [`Snapshot::decode`] reads.
 pub const OLDEST_READABLE_VERSION: u32 = 2;
@@ -238,6 +241,10 @@ fn encode_store(e: &mut Encoder, s: &StoreParts) {
         e.u8(u8::from(value.is_some()));
         e.f64(value.unwrap_or(0.0));
     }
+    e.u8(u8::from(s.alarm.episode.is_some()));
+    let episode = s.alarm.episode.map_or((0, 0), |ep| (ep.start, ep.last_raised));
+    e.u64(episode.0);
+    e.u64(episode.1);
 }
 
 fn decode_store(d: &mut Decoder<'_>, version: u32) -> Result<StoreParts, String> {
@@ -282,6 +289,11 @@ fn decode_store(d: &mut Decoder<'_>, version: u32) -> Result<StoreParts, String>
         };
         s.alarm.baseline = optional()?;
         s.alarm.log_d2_m = optional()?;
+    }
+    if version >= 5 {
+        let present = d.bool()?;
+        let (start, last_raised) = (d.u64()?, d.u64()?);
+        s.alarm.episode = present.then_some(Episode { start, last_raised });
     }
     Ok(s)
 }
@@ -388,28 +400,54 @@ mod tests {
             recent: vec![true, false, false, true],
             baseline: Some(0.125),
             log_d2_m: Some(-3.5),
+            episode: Some(Episode {
+                start: 2009,
+                last_raised: 2117,
+            }),
         });
         assert_eq!(Snapshot::decode(&s.encode()), Ok(s));
     }
 
     #[test]
+    fn a_version_4_store_is_read_without_an_episode() {
+        // Version 5 adds the episode after the alarm: 1 + 2 × 8 bytes.
+        let mut alarm = AlarmParts {
+            recent: vec![false, true],
+            baseline: Some(0.25),
+            log_d2_m: Some(-2.0),
+            episode: Some(Episode {
+                start: 7,
+                last_raised: 9,
+            }),
+        };
+        let mut body = with_map(alarm.clone()).encode();
+        let tail = body.split_off(body.len() - 8); // the source count
+        body.truncate(body.len() - 17);
+        body.extend_from_slice(&tail);
+        body[8..12].copy_from_slice(&4u32.to_le_bytes());
+        alarm.episode = None;
+        assert_eq!(Snapshot::decode(&body), Ok(with_map(alarm)));
+    }
+
+    #[test]
     fn a_version_3_store_is_read_with_an_empty_alarm() {
         // Version 3 ends each store after its free list; version 4 adds the
-        // alarm: an empty window (8 bytes) and two absent values (2 × 9).
+        // alarm: an empty window (8 bytes) and two absent values (2 × 9);
+        // version 5 its episode (17).
         let s = with_map(AlarmParts::default());
         let mut body = s.encode();
         let tail = body.split_off(body.len() - 8); // the source count
-        body.truncate(body.len() - 8 - 2 * 9);
+        body.truncate(body.len() - 8 - 2 * 9 - 17);
         body.extend_from_slice(&tail);
         body[8..12].copy_from_slice(&3u32.to_le_bytes());
         assert_eq!(Snapshot::decode(&body), Ok(s));
     }
 
     #[test]
-    fn versions_outside_2_to_4_are_passed_over_with_the_reason() {
+    fn versions_outside_2_to_5_are_passed_over_with_the_reason() {
         assert!(unreadable_version(1).contains("older program"));
-        assert!(unreadable_version(5).contains("newer program"));
-        assert!(readable_version(2) && readable_version(3) && readable_version(4));
-        assert!(!readable_version(1) && !readable_version(5));
+        assert!(unreadable_version(6).contains("newer program"));
+        assert!((2..=5).all(readable_version));
+        assert!(!readable_version(1) && !readable_version(6));
     }
 }

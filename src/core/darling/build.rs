@@ -2,6 +2,7 @@
 
 use super::{DarlingTree, Label, Node, midpoint};
 use crate::core::exemplar::TrainingSet;
+use crate::core::forgetting::prequential_alarm::window;
 use crate::core::interval::wilson_interval;
 use crate::core::params::{LearnerValidParams, Variant};
 
@@ -40,6 +41,10 @@ impl<'a> Builder<'a> {
                 exemplars: set.len(),
                 vote: improved.then(|| super::vote::Vote::build(set)),
                 discriminant: improved.then(|| super::discriminant::Discriminant::build(set)),
+                since_change: set
+                    .since_change()
+                    .filter(|_| improved)
+                    .and_then(|s| super::since_change::SinceChange::build(s, window(params.beta()))),
             },
             scratch: Vec::with_capacity(set.len()),
             starts: Vec::new(),

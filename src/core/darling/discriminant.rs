@@ -35,6 +35,10 @@ pub const MIN_SUPPORT: u32 = 8;
 /// Cells this deep are not split further, a guard for the stack on
 /// adversarial stores (a split halves a cell only on average).
 const MAX_DEPTH: u32 = 64;
+/// Bins the discriminant's projections are counted in; the cut is then
+/// sought exactly among the projections either side of the best bin edge,
+/// so only those are sorted.
+const BINS: usize = 64;
 /// Relative ridge added to the pooled scatter, so that a degenerate cell
 /// (all exemplars on a line) still has a discriminant.
 const RIDGE: f64 = 1e-9;
@@ -94,7 +98,8 @@ impl Direction {
 /// along so that a scan reads the order alone.
 #[derive(Debug, Clone, Copy)]
 struct Entry {
-    value: f64,
+    /// The coordinate as [`ordered_bits`]: integer order is the order of the values.
+    key: u64,
     index: u32,
     success: bool,
 }
@@ -113,6 +118,8 @@ struct Builder<'a> {
     /// Projections on the discriminant as [`ordered_bits`], the outcome in
     /// the lowest bit, so that one integer sort orders them.
     keys: Vec<u64>,
+    /// Scratch for [`fisher_direction`].
+    moments: Vec<f64>,
 }
 
 impl Discriminant {
@@ -122,12 +129,12 @@ impl Discriminant {
             .map(|d| {
                 let mut o: Vec<Entry> = (0..n)
                     .map(|index| Entry {
-                        value: set.location(index as usize)[d],
+                        key: ordered_bits(set.location(index as usize)[d]),
                         index,
                         success: set.success(index as usize),
                     })
                     .collect();
-                o.sort_unstable_by(|a, b| a.value.total_cmp(&b.value));
+                o.sort_unstable_by_key(|e| e.key);
                 o
             })
             .collect();
@@ -142,6 +149,7 @@ impl Discriminant {
             left: vec![false; set.len()],
             right: Vec::with_capacity(set.len()),
             keys: Vec::with_capacity(set.len()),
+            moments: Vec::new(),
         };
         b.grow(0, set.len(), 0);
         b.tree
@@ -225,7 +233,7 @@ impl Builder<'_> {
         let total = f64::from(successes);
         let mut best: Option<Cut> = None;
         for (dim, order) in self.orders.iter().enumerate() {
-            let keys = order[lo..hi].iter().map(|e| (e.value, e.success));
+            let keys = order[lo..hi].iter().map(|e| (e.key, e.success));
             if let Some((impurity, at)) = least_impure(keys, hi - lo, total)
                 && best.as_ref().is_none_or(|b| impurity < b.impurity)
             {
@@ -241,7 +249,7 @@ impl Builder<'_> {
         if set.dims() < 2 || successes < 2 || failures < 2 || axis_is_pure {
             return best;
         }
-        let Some(w) = fisher_direction(set, &self.orders[0][lo..hi]) else {
+        let Some(w) = fisher_direction(set, &self.orders[0][lo..hi], &mut self.moments) else {
             return best;
         };
         self.keys.clear();
@@ -250,9 +258,7 @@ impl Builder<'_> {
             let key = ordered_bits(dot(&w, set.location(e.index as usize))) & !1;
             key | u64::from(e.success)
         }));
-        self.keys.sort_unstable();
-        let sorted = self.keys.iter().map(|&k| (from_ordered_bits(k & !1), k & 1 == 1));
-        let (impurity, at) = least_impure(sorted, hi - lo, total)?;
+        let (impurity, at) = binned_least_impure(&mut self.keys, total)?;
         // Strictly purer only: an axis cut is exact where the boundary is axis-parallel.
         if best.as_ref().is_none_or(|b| impurity < b.impurity * (1.0 - 1e-9)) {
             best = Some(Cut {
@@ -290,8 +296,9 @@ impl Builder<'_> {
     }
 }
 
-/// The least impure threshold over `keys` sorted by projection, between two
-/// neighbouring distinct projections: (impurity, threshold).
+/// The least impure threshold over `keys` ([`ordered_bits`] of the
+/// projections, ascending), between two neighbouring distinct projections:
+/// (impurity, threshold).
 ///
 /// Impurity is the Gini sum `s·f/n` over both sides, `s` and `f` their
 /// successes and failures. Only boundary points are scored: cuts next to
@@ -299,25 +306,36 @@ impl Builder<'_> {
 /// a concave impurity is never least strictly inside a run of one outcome
 /// (Fayyad and Irani, 1992). On a clean boundary that skips nearly every
 /// division.
-fn least_impure(keys: impl Iterator<Item = (f64, bool)>, n: usize, total: f64) -> Option<(f64, f64)> {
+fn least_impure(keys: impl Iterator<Item = (u64, bool)>, n: usize, total: f64) -> Option<(f64, f64)> {
+    least_impure_after(keys, (0.0, 0.0), n, total)
+}
+
+/// [`least_impure`] over a run of `keys` that `before` = (exemplars,
+/// successes) of the cell precede; the cuts scored lie inside the run.
+fn least_impure_after(
+    keys: impl Iterator<Item = (u64, bool)>,
+    before: (f64, f64),
+    n: usize,
+    total: f64,
+) -> Option<(f64, f64)> {
     let n = n as f64;
     let score = |seen: f64, left: f64| {
         let (nr, sr) = (n - seen, total - left);
         left * (seen - left) / seen + sr * (nr - sr) / nr
     };
-    let mut best: Option<(f64, f64, f64)> = None;
-    let mut offer = |impurity: f64, below: f64, above: f64| {
+    let mut best: Option<(f64, u64, u64)> = None;
+    let mut offer = |impurity: f64, below: u64, above: u64| {
         if best.is_none_or(|(b, _, _)| impurity < b) {
             best = Some((impurity, below, above));
         }
     };
-    let (mut seen, mut left_successes) = (0.0, 0.0);
-    let mut previous: Option<(f64, bool)> = None;
+    let (mut seen, mut left_successes) = before;
+    let mut previous: Option<(u64, bool)> = None;
     // The run of equal projections being read has mixed outcomes.
     let mut run_mixed = false;
     // A cut between two pure runs of one outcome, scored only if the run
     // after it turns out mixed.
-    let mut pending: Option<(f64, f64, f64, f64)> = None;
+    let mut pending: Option<(f64, f64, u64, u64)> = None;
     for (key, success) in keys {
         if let Some((below, last)) = previous {
             if key > below {
@@ -340,7 +358,82 @@ fn least_impure(keys: impl Iterator<Item = (f64, bool)>, n: usize, total: f64) -
         left_successes += f64::from(u8::from(success));
     }
     let (impurity, below, above) = best?;
-    Some((impurity, split_between(below, above)))
+    let at = split_between(from_ordered_bits(below), from_ordered_bits(above));
+    Some((impurity, at))
+}
+
+/// [`least_impure`] over unsorted `keys` (projections as [`ordered_bits`],
+/// the outcome in the lowest bit): counted in [`BINS`] equal bins, then
+/// sorted and scanned only in the two non-empty bins either side of the
+/// purest bin edge. Where the bins cannot split (one value, or a spread that
+/// overflows), every key is sorted.
+fn binned_least_impure(keys: &mut [u64], total: f64) -> Option<(f64, f64)> {
+    let n = keys.len();
+    let value = |k: u64| from_ordered_bits(k & !1);
+    let (low, high) = keys
+        .iter()
+        .fold((u64::MAX, 0), |(a, b), &k| (a.min(k & !1), b.max(k & !1)));
+    let (min, width) = (value(low), value(high) - value(low));
+    let bin = |k: u64| (((value(k) - min) / width * BINS as f64) as usize).min(BINS - 1);
+    let edge = (width > 0.0 && width.is_finite())
+        .then(|| best_bin_edge(keys.iter().map(|&k| (bin(k), k & 1 == 1)), n, total))
+        .flatten();
+    let Some((a, b, before)) = edge else {
+        keys.sort_unstable();
+        return least_impure(keys.iter().map(|&k| (k & !1, k & 1 == 1)), n, total);
+    };
+    let near = partition_keys(keys, |k| {
+        let at = bin(k);
+        at == a || at == b
+    });
+    let run = &mut keys[..near];
+    run.sort_unstable();
+    least_impure_after(run.iter().map(|&k| (k & !1, k & 1 == 1)), before, n, total)
+}
+
+/// The purest edge between two neighbouring non-empty bins `a < b` over
+/// `(bin, success)`, with the (exemplars, successes) in the bins below `a`.
+fn best_bin_edge(
+    binned: impl Iterator<Item = (usize, bool)>,
+    n: usize,
+    total: f64,
+) -> Option<(usize, usize, (f64, f64))> {
+    let mut counts = [(0.0f64, 0.0f64); BINS];
+    for (b, success) in binned {
+        counts[b].0 += 1.0;
+        counts[b].1 += f64::from(u8::from(success));
+    }
+    let n = n as f64;
+    // (exemplars, successes) below the last non-empty bin, and through it.
+    let (mut below, mut through) = ((0.0, 0.0), (0.0, 0.0));
+    let mut last: Option<usize> = None;
+    let mut best: Option<(f64, usize, usize, (f64, f64))> = None;
+    for (b, &(count, successes)) in counts.iter().enumerate().filter(|(_, c)| c.0 > 0.0) {
+        if let Some(a) = last {
+            let (seen, left) = through;
+            let (nr, sr) = (n - seen, total - left);
+            let impurity = left * (seen - left) / seen + sr * (nr - sr) / nr;
+            if best.is_none_or(|(i, ..)| impurity < i) {
+                best = Some((impurity, a, b, below));
+            }
+        }
+        below = through;
+        through = (through.0 + count, through.1 + successes);
+        last = Some(b);
+    }
+    best.map(|(_, a, b, below)| (a, b, below))
+}
+
+/// Moves the keys for which `near` holds to the front; returns their count.
+fn partition_keys(keys: &mut [u64], near: impl Fn(u64) -> bool) -> usize {
+    let mut n = 0;
+    for i in 0..keys.len() {
+        if near(keys[i]) {
+            keys.swap(n, i);
+            n += 1;
+        }
+    }
+    n
 }
 
 /// The inverse of [`ordered_bits`].
@@ -354,39 +447,43 @@ fn from_ordered_bits(bits: u64) -> f64 {
 
 /// Fisher's discriminant of the cell, `S_w^-1 (mean_success - mean_failure)`,
 /// normalised; `None` if it is not finite.
-fn fisher_direction(set: &TrainingSet, members: &[Entry]) -> Option<Vec<f64>> {
+///
+/// One pass gathers each outcome's count, sum and sum of outer products,
+/// taken about the first member so that coordinates far from the origin
+/// lose no precision to the subtraction of the means.
+fn fisher_direction(set: &TrainingSet, members: &[Entry], moments: &mut Vec<f64>) -> Option<Vec<f64>> {
     let d = set.dims();
-    let mut sums = [vec![0.0; d], vec![0.0; d]];
-    let mut counts = [0.0f64; 2];
+    let origin = set.location(members.first()?.index as usize);
+    // Per outcome: count, d sums, d·d products (upper triangle used).
+    let stride = 1 + d + d * d;
+    moments.clear();
+    moments.resize(2 * stride, 0.0);
     for e in members {
-        let c = usize::from(e.success);
-        for (s, v) in sums[c].iter_mut().zip(set.location(e.index as usize)) {
-            *s += v;
-        }
-        counts[c] += 1.0;
-    }
-    let means = [0, 1].map(|c| sums[c].iter().map(|s| s / counts[c]).collect::<Vec<f64>>());
-    // The pooled scatter, upper triangle, accumulated without allocating.
-    let mut scatter = vec![0.0; d * d];
-    let mut x = vec![0.0; d];
-    for e in members {
-        let c = usize::from(e.success);
-        for ((x, v), m) in x.iter_mut().zip(set.location(e.index as usize)).zip(&means[c]) {
-            *x = v - m;
-        }
+        let m = &mut moments[usize::from(e.success) * stride..][..stride];
+        m[0] += 1.0;
+        let x = set.location(e.index as usize);
         for r in 0..d {
+            let xr = x[r] - origin[r];
+            m[1 + r] += xr;
             for k in r..d {
-                scatter[r * d + k] += x[r] * x[k];
+                m[1 + d + r * d + k] += xr * (x[k] - origin[k]);
             }
         }
     }
-    let trace: f64 = (0..d).map(|k| scatter[k * d + k]).sum();
+    let (failure, success) = moments.split_at(stride);
+    let mean = |m: &[f64], r: usize| m[1 + r] / m[0];
+    // Pooled within-outcome scatter: sum over outcomes of S - n·mean·meanᵀ.
+    let pooled = |r: usize, k: usize| {
+        let (r, k) = (r.min(k), r.max(k));
+        [failure, success]
+            .iter()
+            .map(|m| m[1 + d + r * d + k] - m[0] * mean(m, r) * mean(m, k))
+            .sum::<f64>()
+    };
+    let trace: f64 = (0..d).map(|k| pooled(k, k)).sum();
     let ridge = RIDGE * trace / d as f64 + f64::MIN_POSITIVE;
-    let scatter = DMatrix::from_fn(d, d, |r, k| {
-        let v = scatter[r.min(k) * d + r.max(k)];
-        if r == k { v + ridge } else { v }
-    });
-    let gap = DVector::from_iterator(d, means[1].iter().zip(&means[0]).map(|(a, b)| a - b));
+    let scatter = DMatrix::from_fn(d, d, |r, k| pooled(r, k) + if r == k { ridge } else { 0.0 });
+    let gap = DVector::from_fn(d, |r, _| mean(success, r) - mean(failure, r));
     let w = scatter.cholesky()?.solve(&gap);
     let norm = w.norm();
     (norm.is_finite() && norm > 0.0).then(|| w.iter().map(|v| v / norm).collect())
@@ -510,7 +607,8 @@ mod tests {
                     s(l) + s(rt)
                 })
                 .fold(None, |b: Option<f64>, v| Some(b.map_or(v, |b| b.min(v))));
-            let found = least_impure(keys.iter().copied(), n, total).map(|(impurity, _)| impurity);
+            let bits = keys.iter().map(|&(v, s)| (ordered_bits(v), s));
+            let found = least_impure(bits, n, total).map(|(impurity, _)| impurity);
             match (brute, found) {
                 (Some(b), Some(f)) => assert!((b - f).abs() < 1e-12, "case {case}: {b} vs {f} over {keys:?}"),
                 (b, f) => assert_eq!(b, f, "case {case}"),

@@ -103,10 +103,25 @@ impl Vote {
         id
     }
 
+    /// Squared distance from `query` to its `k`-th nearest exemplar
+    /// (`1 <= k <= NEIGHBOURS`), or `None` with fewer exemplars.
+    pub(super) fn kth_d2(&self, query: &[f64], k: usize) -> Option<f64> {
+        let best = self.nearest(query);
+        (k >= 1 && k <= best.len).then(|| best.found[k - 1].d2)
+    }
+
     /// The majority outcome of the [`NEIGHBOURS`] exemplars nearest `query`,
     /// or `None` when the vote ties (fewer exemplars than that, evenly split)
     /// or there are none.
     pub(super) fn majority(&self, query: &[f64]) -> Option<bool> {
+        let best = self.nearest(query);
+        let successes = best.found[..best.len].iter().filter(|c| c.success).count();
+        let failures = best.len - successes;
+        (successes != failures).then_some(successes > failures)
+    }
+
+    /// The [`NEIGHBOURS`] exemplars nearest `query`, sorted.
+    fn nearest(&self, query: &[f64]) -> Best {
         let mut best = Best::default();
         if !self.nodes.is_empty() {
             // Per-dimension distance from the query to the current cell,
@@ -124,9 +139,7 @@ impl Vote {
                 None => self.search::<0>(0, query, &mut vec![0.0; self.dims], 0.0, &mut best),
             }
         }
-        let successes = best.found[..best.len].iter().filter(|c| c.success).count();
-        let failures = best.len - successes;
-        (successes != failures).then_some(successes > failures)
+        best
     }
 
     /// Depth-first search of node `id`, whose cell lies at squared distance

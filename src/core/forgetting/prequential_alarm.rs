@@ -50,8 +50,32 @@ pub fn baseline_rate(beta: f64) -> f64 {
     1.0 / (10 * window(beta)) as f64
 }
 
+/// Quiet observations (no raised alarm) that end a change episode, ⌈3/β⌉:
+/// an alarm raised sooner again belongs to the same change.
+pub fn episode_gap(beta: f64) -> usize {
+    (3.0 / beta).ceil() as usize
+}
+
+/// Observations for which the evidence since a change takes precedence
+/// where it covers a query, ⌈10/β⌉: by then new observations have reached
+/// every exemplar of a sampled region about ten times (m = β·N each), so
+/// what is older and still stored there has been confirmed, not overruled.
+pub fn episode_horizon(beta: f64) -> usize {
+    (10.0 / beta).ceil() as usize
+}
+
+/// A change episode: ids of the observation at which the alarm was first
+/// raised and of the last one at which it was raised.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub struct Episode {
+    /// The first observation of the episode's evidence.
+    pub start: u64,
+    /// The latest observation at which the alarm was raised.
+    pub last_raised: u64,
+}
+
 /// Misses of the last `window` supported observations against their
-/// long-run rate, and the typical neighbourhood radius.
+/// long-run rate, the typical neighbourhood radius, and the change episode.
 #[derive(Debug, Clone, Default, PartialEq)]
 pub struct PrequentialAlarm {
     /// Miss or not, per recent supported observation, oldest first.
@@ -62,6 +86,8 @@ pub struct PrequentialAlarm {
     /// Running mean of ln d²_m over all observations (geometric, so one far
     /// observation moves it little).
     log_d2_m: Option<f64>,
+    /// The change being followed, if any.
+    episode: Option<Episode>,
 }
 
 /// The alarm's state as plain data, for saving a store (see `StoreParts`).
@@ -73,6 +99,8 @@ pub struct AlarmParts {
     pub baseline: Option<f64>,
     /// Running mean of ln d²_m, once there was an observation.
     pub log_d2_m: Option<f64>,
+    /// The change episode being followed (`start <= last_raised`).
+    pub episode: Option<Episode>,
 }
 
 impl AlarmParts {
@@ -83,6 +111,9 @@ impl AlarmParts {
         }
         if self.log_d2_m.is_some_and(|l| !l.is_finite()) {
             return Err(format!("alarm radius {:?} is not finite", self.log_d2_m));
+        }
+        if self.episode.is_some_and(|e| e.start > e.last_raised) {
+            return Err(format!("alarm episode {:?} ends before it starts", self.episode));
         }
         if u32::try_from(self.recent.len()).is_err() {
             return Err("alarm window is too long".into());
@@ -98,6 +129,7 @@ impl PrequentialAlarm {
             recent: self.recent.iter().copied().collect(),
             baseline: self.baseline,
             log_d2_m: self.log_d2_m,
+            episode: self.episode,
         }
     }
 
@@ -108,6 +140,7 @@ impl PrequentialAlarm {
             recent: parts.recent.into(),
             baseline: parts.baseline,
             log_d2_m: parts.log_d2_m,
+            episode: parts.episode,
         }
     }
 
@@ -134,6 +167,33 @@ impl PrequentialAlarm {
             let p = f64::from(u8::from(left));
             self.baseline = Some(self.baseline.map_or(first, |base| base + rate * (p - base)));
         }
+    }
+
+    /// Follows the change episode after observation `id`: one starts where
+    /// the alarm is raised after [`episode_gap`] quiet observations, and
+    /// ends [`episode_horizon`] observations after its start.
+    pub fn track_episode(&mut self, id: u64, beta: f64) {
+        if self.raised() {
+            let quiet = |e: &Episode| id.saturating_sub(e.last_raised) > episode_gap(beta) as u64;
+            match &mut self.episode {
+                Some(e) if !quiet(e) => e.last_raised = id,
+                _ => {
+                    self.episode = Some(Episode {
+                        start: id,
+                        last_raised: id,
+                    })
+                }
+            }
+        }
+        let over = |e: &Episode| id.saturating_sub(e.start) > episode_horizon(beta) as u64;
+        if self.episode.as_ref().is_some_and(over) {
+            self.episode = None;
+        }
+    }
+
+    /// The change episode being followed, if any.
+    pub fn episode(&self) -> Option<Episode> {
+        self.episode
     }
 
     /// Whether the recent misses are significantly above the baseline.
@@ -195,6 +255,49 @@ mod tests {
         assert_eq!(PrequentialAlarm::from_parts(parts), alarm);
         let bad = AlarmParts {
             baseline: Some(f64::NAN),
+            ..AlarmParts::default()
+        };
+        assert!(bad.check().is_err());
+    }
+
+    #[test]
+    fn an_episode_starts_with_a_raised_alarm_and_ends_after_its_horizon() {
+        let beta = 0.01;
+        let mut alarm = PrequentialAlarm::default();
+        let mut id = 0;
+        let step = |alarm: &mut PrequentialAlarm, id: &mut u64, missed: bool| {
+            alarm.record(missed, 50, 0.002);
+            alarm.track_episode(*id, beta);
+            *id += 1;
+        };
+        for _ in 0..500 {
+            step(&mut alarm, &mut id, false);
+        }
+        assert_eq!(alarm.episode(), None);
+        for _ in 0..20 {
+            step(&mut alarm, &mut id, true);
+        }
+        let first = alarm.episode().expect("a jump in misses starts an episode");
+        assert!((500..520).contains(&first.start), "{first:?}");
+        // Quiet, then raised again within the gap: the same episode.
+        for _ in 0..100 {
+            step(&mut alarm, &mut id, false);
+        }
+        for _ in 0..20 {
+            step(&mut alarm, &mut id, true);
+        }
+        assert_eq!(alarm.episode().map(|e| e.start), Some(first.start));
+        assert!(alarm.episode().unwrap().last_raised > first.last_raised);
+        // Quiet for the rest of the horizon: over.
+        while id <= first.start + episode_horizon(beta) as u64 + 1 {
+            step(&mut alarm, &mut id, false);
+        }
+        assert_eq!(alarm.episode(), None);
+        let bad = AlarmParts {
+            episode: Some(Episode {
+                start: 9,
+                last_raised: 3,
+            }),
             ..AlarmParts::default()
         };
         assert!(bad.check().is_err());
