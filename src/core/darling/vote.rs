@@ -1,5 +1,5 @@
 //! The improved variant's answer where its class-aware splits
-//! ([`super::discriminant`]) leave it open: a vote of the exemplars nearest
+//! (`discriminant`) leave it open: a vote of the exemplars nearest
 //! the query.
 //!
 //! A DARLING region is labelled from its own exemplars only. Near a boundary
