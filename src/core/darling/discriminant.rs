@@ -374,7 +374,8 @@ fn binned_least_impure(keys: &mut [u64], total: f64) -> Option<(f64, f64)> {
         .iter()
         .fold((u64::MAX, 0), |(a, b), &k| (a.min(k & !1), b.max(k & !1)));
     let (min, width) = (value(low), value(high) - value(low));
-    let bin = |k: u64| (((value(k) - min) / width * BINS as f64) as usize).min(BINS - 1);
+    let scale = BINS as f64 / width;
+    let bin = |k: u64| (((value(k) - min) * scale) as usize).min(BINS - 1);
     let edge = (width > 0.0 && width.is_finite())
         .then(|| best_bin_edge(keys.iter().map(|&k| (bin(k), k & 1 == 1)), n, total))
         .flatten();
@@ -458,17 +459,13 @@ fn fisher_direction(set: &TrainingSet, members: &[Entry], moments: &mut Vec<f64>
     let stride = 1 + d + d * d;
     moments.clear();
     moments.resize(2 * stride, 0.0);
-    for e in members {
-        let m = &mut moments[usize::from(e.success) * stride..][..stride];
-        m[0] += 1.0;
-        let x = set.location(e.index as usize);
-        for r in 0..d {
-            let xr = x[r] - origin[r];
-            m[1 + r] += xr;
-            for k in r..d {
-                m[1 + d + r * d + k] += xr * (x[k] - origin[k]);
-            }
-        }
+    // The robot's maps have 2 to 4 attributes: fixed-size accumulators
+    // unroll (the pass is most of a build's cost over a curved boundary).
+    match d {
+        2 => accumulate::<2>(set, members, origin, moments),
+        3 => accumulate::<3>(set, members, origin, moments),
+        4 => accumulate::<4>(set, members, origin, moments),
+        _ => accumulate_any(set, members, origin, moments),
     }
     let (failure, success) = moments.split_at(stride);
     let mean = |m: &[f64], r: usize| m[1 + r] / m[0];
@@ -487,6 +484,52 @@ fn fisher_direction(set: &TrainingSet, members: &[Entry], moments: &mut Vec<f64>
     let w = scatter.cholesky()?.solve(&gap);
     let norm = w.norm();
     (norm.is_finite() && norm > 0.0).then(|| w.iter().map(|v| v / norm).collect())
+}
+
+/// Adds each member's count, coordinates and products (about `origin`)
+/// to `moments`, laid out per outcome as count, D sums, D·D products.
+fn accumulate<const D: usize>(set: &TrainingSet, members: &[Entry], origin: &[f64], moments: &mut [f64]) {
+    let mut count = [0.0; 2];
+    let mut sums = [[0.0; D]; 2];
+    let mut products = [[[0.0; D]; D]; 2];
+    let origin: [f64; D] = origin.try_into().expect("D attributes");
+    for e in members {
+        let c = usize::from(e.success);
+        let x: [f64; D] = set.location(e.index as usize).try_into().expect("D attributes");
+        let x: [f64; D] = std::array::from_fn(|r| x[r] - origin[r]);
+        count[c] += 1.0;
+        for r in 0..D {
+            sums[c][r] += x[r];
+            for k in r..D {
+                products[c][r][k] += x[r] * x[k];
+            }
+        }
+    }
+    for (c, m) in moments.chunks_exact_mut(1 + D + D * D).enumerate() {
+        m[0] = count[c];
+        m[1..=D].copy_from_slice(&sums[c]);
+        for r in 0..D {
+            m[1 + D + r * D..1 + D + (r + 1) * D].copy_from_slice(&products[c][r]);
+        }
+    }
+}
+
+/// [`accumulate`] for any number of attributes.
+fn accumulate_any(set: &TrainingSet, members: &[Entry], origin: &[f64], moments: &mut [f64]) {
+    let d = set.dims();
+    let stride = 1 + d + d * d;
+    for e in members {
+        let m = &mut moments[usize::from(e.success) * stride..][..stride];
+        m[0] += 1.0;
+        let x = set.location(e.index as usize);
+        for r in 0..d {
+            let xr = x[r] - origin[r];
+            m[1 + r] += xr;
+            for k in r..d {
+                m[1 + d + r * d + k] += xr * (x[k] - origin[k]);
+            }
+        }
+    }
 }
 
 fn dot(w: &[f64], x: &[f64]) -> f64 {
@@ -577,6 +620,32 @@ mod tests {
         for i in 0..set.len() {
             if let Some(answer) = tree.decide(set.location(i)) {
                 assert_eq!(answer, set.success(i), "exemplar {i}");
+            }
+        }
+    }
+
+    #[test]
+    fn unrolled_moments_equal_the_general_ones() {
+        for dims in 2..=4 {
+            let set = uniform_set(300, dims, 7, |x| x[0] > 0.5);
+            let members: Vec<Entry> = (0..300u32)
+                .map(|index| Entry {
+                    key: 0,
+                    index,
+                    success: set.success(index as usize),
+                })
+                .collect();
+            let origin = set.location(0).to_vec();
+            let stride = 1 + dims + dims * dims;
+            let (mut unrolled, mut general) = (vec![0.0; 2 * stride], vec![0.0; 2 * stride]);
+            match dims {
+                2 => accumulate::<2>(&set, &members, &origin, &mut unrolled),
+                3 => accumulate::<3>(&set, &members, &origin, &mut unrolled),
+                _ => accumulate::<4>(&set, &members, &origin, &mut unrolled),
+            }
+            accumulate_any(&set, &members, &origin, &mut general);
+            for (u, g) in unrolled.iter().zip(&general) {
+                assert!((u - g).abs() <= 1e-12 * g.abs().max(1.0), "{dims}-D: {u} vs {g}");
             }
         }
     }
