@@ -15,7 +15,7 @@
 //! that the store resolves.
 //!
 //! The exemplars are kept in a static k-D tree (the store index's median
-//! split on the widest spread, buckets of at most `BUCKET`, 32); the search is exact, with ties in
+//! split on the widest spread, buckets of at most `BUCKET`, 64); the search is exact, with ties in
 //! distance broken by position in the training set, so every answer is a
 //! function of the store alone.
 
@@ -25,9 +25,10 @@ use crate::core::neighbours::{Points, median_split, squared_distance};
 /// Exemplars that vote on each answer; odd, so a full vote never ties.
 pub const NEIGHBOURS: usize = 9;
 /// Larger buckets cost the search a little and save the build more; the
-/// tree is rebuilt with every DARLING tree (32 against 16: 3 % fewer
-/// instructions over the rotation drift stream).
-const BUCKET: usize = 32;
+/// tree is rebuilt with every DARLING tree, and the class-aware splits
+/// answer most queries (64 against 32: 2.4 % and 3 % fewer instructions
+/// over the rotation and sampling-shift drift streams, callgrind).
+const BUCKET: usize = 64;
 /// Dimensions searched with offsets on the stack; more use the heap.
 const MAX_DIMS: usize = 16;
 
