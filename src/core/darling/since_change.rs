@@ -20,9 +20,9 @@ use crate::core::exemplar::TrainingSet;
 /// The rank of the new exemplar whose distance measures coverage.
 pub const COVER_RANK: usize = 3;
 /// How much farther than typical that exemplar may be for the new evidence
-/// to cover a query (jam drift streams, seeds 0 and 1: 1 → 0.0057 and
-/// 0.0075 mean error, 2 → 0.0024 and 0.0024, 3 → 0.0020 and 0.0011, but 3
-/// reaches past a sampled region's edge).
+/// to cover a query (a prototype over the jam drift streams' stores, seeds 0
+/// and 1: 1 → 0.0057 and 0.0075 mean error, 2 → 0.0024 and 0.0024, 3 →
+/// 0.0020 and 0.0011; a wider reach answers farther from the new evidence).
 pub const COVER: f64 = 2.0;
 /// Exemplars sampled for the typical distance.
 const SAMPLE: usize = 64;

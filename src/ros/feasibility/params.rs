@@ -8,6 +8,11 @@ use crate::core::params::{COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
 use crate::core::{LearnerParams, LearnerValidParams, Variant};
 use crate::ros::param_store::{ParamSpec, ParamStore, Range};
 
+/// The node's learning rules unless `variant` is set: the improved variant
+/// meets every target of the drift-stream benchmark (README, "Beyond the
+/// paper"); the library's own default stays the paper's algorithm.
+pub const NODE_VARIANT: Variant = Variant::Improved;
+
 /// Names of the parameters that feed [`LearnerParams`]; a change to any of
 /// them relabels every map (rebuild in the background).
 pub const LEARNING: [&str; 12] = [
@@ -147,12 +152,12 @@ pub fn specs() -> Vec<ParamSpec> {
         ),
         ParamSpec {
             name: "variant",
-            description: "Learning rules: paper (the 1993 algorithm) or improved (outcome-aware forgetting, \
-                          m from the recently reached store, nearest-outcome labels for empty regions)",
+            description: "Learning rules: improved (default: outcome-aware forgetting, a change alarm, \
+                          class-aware splits, evidence since a change) or paper (the 1993 algorithm)",
             constraints: "paper or improved",
             read_only: false,
             range: Range::None,
-            default: ParameterValue::String(d.variant().name().into()),
+            default: ParameterValue::String(NODE_VARIANT.name().into()),
         },
         double(
             "tau_contradicted",
@@ -341,11 +346,11 @@ mod tests {
     }
 
     #[test]
-    fn variant_defaults_to_paper_and_is_validated_with_the_others() {
+    fn variant_defaults_to_improved_and_is_validated_with_the_others() {
         let store = ParamStore::new(specs());
-        assert_eq!(learner_params(&store, &[]).unwrap().variant(), Variant::Paper);
-        let improved = with("variant", ParameterValue::String("improved".into())).unwrap();
-        assert_eq!(improved.variant(), Variant::Improved);
+        assert_eq!(learner_params(&store, &[]).unwrap().variant(), Variant::Improved);
+        let paper = with("variant", ParameterValue::String("paper".into())).unwrap();
+        assert_eq!(paper.variant(), Variant::Paper);
         assert_eq!(
             with("variant", ParameterValue::String("fast".into())).unwrap_err(),
             "variant must be one of paper, improved, got \"fast\""
