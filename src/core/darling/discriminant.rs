@@ -13,21 +13,26 @@
 //! axis split winning ties because its threshold is exact for a boundary that
 //! is. It stops where a cell is pure.
 //!
-//! A leaf of at least [`MIN_SUPPORT`] exemplars answers; a smaller one is a
-//! pocket of one or two trials, which under label noise is as likely a flipped
-//! label as a real feature, so it leaves the answer to the vote.
+//! A pure leaf of at least [`MIN_SUPPORT`] exemplars answers; a smaller one
+//! is a pocket of one or two trials, which under label noise is as likely a
+//! flipped label as a real feature, so it leaves the answer to the vote, as
+//! does a mixed leaf (exemplars no cut separates).
 //!
 //! Cost: the exemplars are sorted once per axis and each split keeps every
 //! axis order (a stable partition), so an axis candidate costs one scan of
-//! the cell; only the discriminant's projections are sorted per cell, and
-//! only when no axis cut is pure. Cells stop being split once pure or
-//! smaller than [`MIN_SUPPORT`], so a build touches each exemplar a few
-//! times (1.5 to 8 on the drift streams).
+//! the cell ([`impurity`]); the discriminant ([`fisher`]) is sought only
+//! where no axis cut is pure, and its projections are binned so that only a
+//! few are sorted. Cells stop being split once pure or smaller than
+//! [`MIN_SUPPORT`], so a build touches each exemplar a few times (1.5 to 8
+//! on the drift streams).
 
-use nalgebra::{DMatrix, DVector};
+mod fisher;
+mod impurity;
 
-use super::build::{ordered_bits, split_between};
+use super::build::ordered_bits;
 use crate::core::exemplar::TrainingSet;
+use fisher::fisher_direction;
+use impurity::{binned_least_impure, least_impure};
 
 /// The smallest leaf whose label answers a query; smaller ones defer to the
 /// vote of the nearest exemplars.
@@ -35,14 +40,6 @@ pub const MIN_SUPPORT: u32 = 8;
 /// Cells this deep are not split further, a guard for the stack on
 /// adversarial stores (a split halves a cell only on average).
 const MAX_DEPTH: u32 = 64;
-/// Bins the discriminant's projections are counted in; the cut is then
-/// sought exactly among the projections either side of the best bin edge,
-/// so only those are sorted.
-const BINS: usize = 64;
-/// Relative ridge added to the pooled scatter, so that a degenerate cell
-/// (all exemplars on a line) still has a discriminant.
-const RIDGE: f64 = 1e-9;
-
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum DNode {
     /// A query goes left iff `q[dim] < at`.
@@ -296,242 +293,6 @@ impl Builder<'_> {
     }
 }
 
-/// The least impure threshold over `keys` ([`ordered_bits`] of the
-/// projections, ascending), between two neighbouring distinct projections:
-/// (impurity, threshold).
-///
-/// Impurity is the Gini sum `s·f/n` over both sides, `s` and `f` their
-/// successes and failures. Only boundary points are scored: cuts next to
-/// which the outcome changes or a run of equal projections is mixed, since
-/// a concave impurity is never least strictly inside a run of one outcome
-/// (Fayyad and Irani, 1992). On a clean boundary that skips nearly every
-/// division.
-fn least_impure(keys: impl Iterator<Item = (u64, bool)>, n: usize, total: f64) -> Option<(f64, f64)> {
-    least_impure_after(keys, (0.0, 0.0), n, total)
-}
-
-/// [`least_impure`] over a run of `keys` that `before` = (exemplars,
-/// successes) of the cell precede; the cuts scored lie inside the run.
-fn least_impure_after(
-    keys: impl Iterator<Item = (u64, bool)>,
-    before: (f64, f64),
-    n: usize,
-    total: f64,
-) -> Option<(f64, f64)> {
-    let n = n as f64;
-    let score = |seen: f64, left: f64| {
-        let (nr, sr) = (n - seen, total - left);
-        left * (seen - left) / seen + sr * (nr - sr) / nr
-    };
-    let mut best: Option<(f64, u64, u64)> = None;
-    let mut offer = |impurity: f64, below: u64, above: u64| {
-        if best.is_none_or(|(b, _, _)| impurity < b) {
-            best = Some((impurity, below, above));
-        }
-    };
-    let (mut seen, mut left_successes) = before;
-    let mut previous: Option<(u64, bool)> = None;
-    // The run of equal projections being read has mixed outcomes.
-    let mut run_mixed = false;
-    // A cut between two pure runs of one outcome, scored only if the run
-    // after it turns out mixed.
-    let mut pending: Option<(f64, f64, u64, u64)> = None;
-    for (key, success) in keys {
-        if let Some((below, last)) = previous {
-            if key > below {
-                pending = None;
-                if run_mixed || success != last {
-                    offer(score(seen, left_successes), below, key);
-                } else {
-                    pending = Some((seen, left_successes, below, key));
-                }
-                run_mixed = false;
-            } else if success != last {
-                run_mixed = true;
-                if let Some((at_seen, at_left, b, a)) = pending.take() {
-                    offer(score(at_seen, at_left), b, a);
-                }
-            }
-        }
-        previous = Some((key, success));
-        seen += 1.0;
-        left_successes += f64::from(u8::from(success));
-    }
-    let (impurity, below, above) = best?;
-    let at = split_between(from_ordered_bits(below), from_ordered_bits(above));
-    Some((impurity, at))
-}
-
-/// [`least_impure`] over unsorted `keys` (projections as [`ordered_bits`],
-/// the outcome in the lowest bit): counted in [`BINS`] equal bins, then
-/// sorted and scanned only in the two non-empty bins either side of the
-/// purest bin edge. Where the bins cannot split (one value, or a spread that
-/// overflows), every key is sorted.
-fn binned_least_impure(keys: &mut [u64], total: f64) -> Option<(f64, f64)> {
-    let n = keys.len();
-    let value = |k: u64| from_ordered_bits(k & !1);
-    let (low, high) = keys
-        .iter()
-        .fold((u64::MAX, 0), |(a, b), &k| (a.min(k & !1), b.max(k & !1)));
-    let (min, width) = (value(low), value(high) - value(low));
-    let scale = BINS as f64 / width;
-    let bin = |k: u64| (((value(k) - min) * scale) as usize).min(BINS - 1);
-    let edge = (width > 0.0 && width.is_finite())
-        .then(|| best_bin_edge(keys.iter().map(|&k| (bin(k), k & 1 == 1)), n, total))
-        .flatten();
-    let Some((a, b, before)) = edge else {
-        keys.sort_unstable();
-        return least_impure(keys.iter().map(|&k| (k & !1, k & 1 == 1)), n, total);
-    };
-    let near = partition_keys(keys, |k| {
-        let at = bin(k);
-        at == a || at == b
-    });
-    let run = &mut keys[..near];
-    run.sort_unstable();
-    least_impure_after(run.iter().map(|&k| (k & !1, k & 1 == 1)), before, n, total)
-}
-
-/// The purest edge between two neighbouring non-empty bins `a < b` over
-/// `(bin, success)`, with the (exemplars, successes) in the bins below `a`.
-fn best_bin_edge(
-    binned: impl Iterator<Item = (usize, bool)>,
-    n: usize,
-    total: f64,
-) -> Option<(usize, usize, (f64, f64))> {
-    let mut counts = [(0.0f64, 0.0f64); BINS];
-    for (b, success) in binned {
-        counts[b].0 += 1.0;
-        counts[b].1 += f64::from(u8::from(success));
-    }
-    let n = n as f64;
-    // (exemplars, successes) below the last non-empty bin, and through it.
-    let (mut below, mut through) = ((0.0, 0.0), (0.0, 0.0));
-    let mut last: Option<usize> = None;
-    let mut best: Option<(f64, usize, usize, (f64, f64))> = None;
-    for (b, &(count, successes)) in counts.iter().enumerate().filter(|(_, c)| c.0 > 0.0) {
-        if let Some(a) = last {
-            let (seen, left) = through;
-            let (nr, sr) = (n - seen, total - left);
-            let impurity = left * (seen - left) / seen + sr * (nr - sr) / nr;
-            if best.is_none_or(|(i, ..)| impurity < i) {
-                best = Some((impurity, a, b, below));
-            }
-        }
-        below = through;
-        through = (through.0 + count, through.1 + successes);
-        last = Some(b);
-    }
-    best.map(|(_, a, b, below)| (a, b, below))
-}
-
-/// Moves the keys for which `near` holds to the front; returns their count.
-fn partition_keys(keys: &mut [u64], near: impl Fn(u64) -> bool) -> usize {
-    let mut n = 0;
-    for i in 0..keys.len() {
-        if near(keys[i]) {
-            keys.swap(n, i);
-            n += 1;
-        }
-    }
-    n
-}
-
-/// The inverse of [`ordered_bits`].
-fn from_ordered_bits(bits: u64) -> f64 {
-    if bits >> 63 == 1 {
-        f64::from_bits(bits & !(1 << 63))
-    } else {
-        f64::from_bits(!bits)
-    }
-}
-
-/// Fisher's discriminant of the cell, `S_w^-1 (mean_success - mean_failure)`,
-/// normalised; `None` if it is not finite.
-///
-/// One pass gathers each outcome's count, sum and sum of outer products,
-/// taken about the first member so that coordinates far from the origin
-/// lose no precision to the subtraction of the means.
-fn fisher_direction(set: &TrainingSet, members: &[Entry], moments: &mut Vec<f64>) -> Option<Vec<f64>> {
-    let d = set.dims();
-    let origin = set.location(members.first()?.index as usize);
-    // Per outcome: count, d sums, d·d products (upper triangle used).
-    let stride = 1 + d + d * d;
-    moments.clear();
-    moments.resize(2 * stride, 0.0);
-    // The robot's maps have 2 to 4 attributes: fixed-size accumulators
-    // unroll (the pass is most of a build's cost over a curved boundary).
-    match d {
-        2 => accumulate::<2>(set, members, origin, moments),
-        3 => accumulate::<3>(set, members, origin, moments),
-        4 => accumulate::<4>(set, members, origin, moments),
-        _ => accumulate_any(set, members, origin, moments),
-    }
-    let (failure, success) = moments.split_at(stride);
-    let mean = |m: &[f64], r: usize| m[1 + r] / m[0];
-    // Pooled within-outcome scatter: sum over outcomes of S - n·mean·meanᵀ.
-    let pooled = |r: usize, k: usize| {
-        let (r, k) = (r.min(k), r.max(k));
-        [failure, success]
-            .iter()
-            .map(|m| m[1 + d + r * d + k] - m[0] * mean(m, r) * mean(m, k))
-            .sum::<f64>()
-    };
-    let trace: f64 = (0..d).map(|k| pooled(k, k)).sum();
-    let ridge = RIDGE * trace / d as f64 + f64::MIN_POSITIVE;
-    let scatter = DMatrix::from_fn(d, d, |r, k| pooled(r, k) + if r == k { ridge } else { 0.0 });
-    let gap = DVector::from_fn(d, |r, _| mean(success, r) - mean(failure, r));
-    let w = scatter.cholesky()?.solve(&gap);
-    let norm = w.norm();
-    (norm.is_finite() && norm > 0.0).then(|| w.iter().map(|v| v / norm).collect())
-}
-
-/// Adds each member's count, coordinates and products (about `origin`)
-/// to `moments`, laid out per outcome as count, D sums, D·D products.
-fn accumulate<const D: usize>(set: &TrainingSet, members: &[Entry], origin: &[f64], moments: &mut [f64]) {
-    let mut count = [0.0; 2];
-    let mut sums = [[0.0; D]; 2];
-    let mut products = [[[0.0; D]; D]; 2];
-    let origin: [f64; D] = origin.try_into().expect("D attributes");
-    for e in members {
-        let c = usize::from(e.success);
-        let x: [f64; D] = set.location(e.index as usize).try_into().expect("D attributes");
-        let x: [f64; D] = std::array::from_fn(|r| x[r] - origin[r]);
-        count[c] += 1.0;
-        for r in 0..D {
-            sums[c][r] += x[r];
-            for k in r..D {
-                products[c][r][k] += x[r] * x[k];
-            }
-        }
-    }
-    for (c, m) in moments.chunks_exact_mut(1 + D + D * D).enumerate() {
-        m[0] = count[c];
-        m[1..=D].copy_from_slice(&sums[c]);
-        for r in 0..D {
-            m[1 + D + r * D..1 + D + (r + 1) * D].copy_from_slice(&products[c][r]);
-        }
-    }
-}
-
-/// [`accumulate`] for any number of attributes.
-fn accumulate_any(set: &TrainingSet, members: &[Entry], origin: &[f64], moments: &mut [f64]) {
-    let d = set.dims();
-    let stride = 1 + d + d * d;
-    for e in members {
-        let m = &mut moments[usize::from(e.success) * stride..][..stride];
-        m[0] += 1.0;
-        let x = set.location(e.index as usize);
-        for r in 0..d {
-            let xr = x[r] - origin[r];
-            m[1 + r] += xr;
-            for k in r..d {
-                m[1 + d + r * d + k] += xr * (x[k] - origin[k]);
-            }
-        }
-    }
-}
-
 fn dot(w: &[f64], x: &[f64]) -> f64 {
     w.iter().zip(x).map(|(a, b)| a * b).sum()
 }
@@ -620,67 +381,6 @@ mod tests {
         for i in 0..set.len() {
             if let Some(answer) = tree.decide(set.location(i)) {
                 assert_eq!(answer, set.success(i), "exemplar {i}");
-            }
-        }
-    }
-
-    #[test]
-    fn unrolled_moments_equal_the_general_ones() {
-        for dims in 2..=4 {
-            let set = uniform_set(300, dims, 7, |x| x[0] > 0.5);
-            let members: Vec<Entry> = (0..300u32)
-                .map(|index| Entry {
-                    key: 0,
-                    index,
-                    success: set.success(index as usize),
-                })
-                .collect();
-            let origin = set.location(0).to_vec();
-            let stride = 1 + dims + dims * dims;
-            let (mut unrolled, mut general) = (vec![0.0; 2 * stride], vec![0.0; 2 * stride]);
-            match dims {
-                2 => accumulate::<2>(&set, &members, &origin, &mut unrolled),
-                3 => accumulate::<3>(&set, &members, &origin, &mut unrolled),
-                _ => accumulate::<4>(&set, &members, &origin, &mut unrolled),
-            }
-            accumulate_any(&set, &members, &origin, &mut general);
-            for (u, g) in unrolled.iter().zip(&general) {
-                assert!((u - g).abs() <= 1e-12 * g.abs().max(1.0), "{dims}-D: {u} vs {g}");
-            }
-        }
-    }
-
-    #[test]
-    fn scoring_boundary_points_only_finds_the_least_impurity_of_all_cuts() {
-        let mut r = ChaCha8Rng::seed_from_u64(6);
-        for case in 0..500 {
-            let n = r.random_range(2..40);
-            // Few distinct values, so that runs of equal projections are common.
-            let mut keys: Vec<(f64, bool)> = (0..n)
-                .map(|_| (f64::from(r.random_range(0..8u8)), r.random_bool(0.5)))
-                .collect();
-            keys.sort_by(|a, b| a.0.total_cmp(&b.0));
-            let total = keys.iter().filter(|k| k.1).count() as f64;
-            if total == 0.0 || total == n as f64 {
-                // A pure cell is never split.
-                continue;
-            }
-            let brute = (1..n)
-                .filter(|&i| keys[i].0 > keys[i - 1].0)
-                .map(|i| {
-                    let (l, rt) = keys.split_at(i);
-                    let s = |side: &[(f64, bool)]| {
-                        let s = side.iter().filter(|k| k.1).count() as f64;
-                        s * (side.len() as f64 - s) / side.len() as f64
-                    };
-                    s(l) + s(rt)
-                })
-                .fold(None, |b: Option<f64>, v| Some(b.map_or(v, |b| b.min(v))));
-            let bits = keys.iter().map(|&(v, s)| (ordered_bits(v), s));
-            let found = least_impure(bits, n, total).map(|(impurity, _)| impurity);
-            match (brute, found) {
-                (Some(b), Some(f)) => assert!((b - f).abs() < 1e-12, "case {case}: {b} vs {f} over {keys:?}"),
-                (b, f) => assert_eq!(b, f, "case {case}"),
             }
         }
     }
