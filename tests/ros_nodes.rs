@@ -267,18 +267,16 @@ fn bad_command_lines_exit_2_with_a_reason() {
     assert!(String::from_utf8_lossy(&help.stdout).contains("rebuild_every"));
 }
 
-#[test]
-fn trials_flow_and_the_map_adapts_after_a_jam() {
-    if !run_in_private_netns("trials_flow_and_the_map_adapts_after_a_jam") {
-        return;
-    }
+/// The simulated gripper's error curve against a learner started with
+/// `learner_args` on `domain`: 1200 trials, the finger jams after 500.
+fn jam_curve(learner_args: &[&str], domain: u16) -> (f64, f64, f64, String) {
     let dir = tempfile::tempdir().expect("tempdir");
-    let learner = Proc::spawn(LEARNER, "feasibility_node", 91, &[]);
+    let learner = Proc::spawn(LEARNER, "feasibility_node", domain, learner_args);
     let plot = format!("plot_dir:={}", dir.path().display());
     let gripper = Proc::spawn(
         GRIPPER,
         "gripper_sim",
-        91,
+        domain,
         &[
             "--ros-args",
             "-p",
@@ -307,6 +305,8 @@ fn trials_flow_and_the_map_adapts_after_a_jam() {
     let stdout = String::from_utf8_lossy(&out.stdout);
     assert!(stdout.contains("summary: trials=1200"), "{stdout}");
     let csv = std::fs::read_to_string(dir.path().join("error_curve.csv")).expect("error_curve.csv");
+    assert!(dir.path().join("error_curve.png").is_file());
+    learner.stop();
     let curve: Vec<(u64, f64)> = csv
         .lines()
         .skip(1)
@@ -322,14 +322,34 @@ fn trials_flow_and_the_map_adapts_after_a_jam() {
             .map(|p| p.1)
             .unwrap_or_else(|| panic!("no point at {t}: {csv}"))
     };
-    let before = at(500);
-    let peak = at(600).max(at(700));
-    let end = at(1200);
-    assert!(before < 0.1, "learned badly before the jam: {csv}");
-    assert!(peak > 0.2, "the jam should raise the error: {csv}");
-    assert!(end < peak - 0.1, "the map should adapt after the jam: {csv}");
-    assert!(dir.path().join("error_curve.png").is_file());
-    learner.stop();
+    (at(500), at(600).max(at(700)), at(1200), csv)
+}
+
+#[test]
+fn trials_flow_and_the_map_adapts_after_a_jam() {
+    if !run_in_private_netns("trials_flow_and_the_map_adapts_after_a_jam") {
+        return;
+    }
+    // The paper's rules (fig. 12): the jam raises the error, forgetting
+    // brings it down again.
+    let (before, peak, end, csv) = jam_curve(&["--ros-args", "-p", "variant:=paper"], 91);
+    assert!(before < 0.1, "paper: learned badly before the jam: {csv}");
+    assert!(peak > 0.2, "paper: the jam should raise the error: {csv}");
+    assert!(
+        end < peak - 0.1,
+        "paper: the map should adapt after the jam: {csv}"
+    );
+    // The node's default, the improved rules: the jam barely shows.
+    let (before_i, peak_i, end_i, csv_i) = jam_curve(&[], 94);
+    assert!(before_i < 0.1, "improved: learned badly before the jam: {csv_i}");
+    assert!(
+        peak_i < peak / 2.0,
+        "improved: the jam should cost far less than under the paper's rules ({peak}): {csv_i}"
+    );
+    assert!(
+        end_i <= end + 0.02,
+        "improved: it should end no worse than the paper ({end}): {csv_i}"
+    );
 }
 
 #[test]
