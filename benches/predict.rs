@@ -1,7 +1,8 @@
 //! One prediction on a built tree: [`Learner::predict`] (what `darling
 //! replay` and the ROS service call, input check included),
-//! [`DarlingTree::predict`] (paper variant, and improved: plus the vote of
-//! the nine nearest exemplars), and the boxed [`NaiveTree`] descent.
+//! [`DarlingTree::predict`] (paper variant, and improved: plus the walk of
+//! the class-aware splits, and the vote of the nine nearest exemplars where
+//! they leave the answer open), and the boxed [`NaiveTree`] descent.
 //!
 //! Trees are built over the first N trials of the paper's gripper stream;
 //! queries are (a_x, a_y) of fresh objects from the same distribution,
@@ -22,6 +23,14 @@ predict/100000    learner 260 ns   tree 260 ns   naive 347 ns
 predict/1000      learner 26.6 ns   tree 24.6 ns   improved 485 ns   naive 16.1 ns
 predict/10000     learner 62.9 ns   tree 64.6 ns   improved 579 ns   naive 49.8 ns
 predict/100000    learner 72.6 ns   tree 68.5 ns   improved 800 ns   naive 59.0 ns
+```
+
+## 2026-12-18, with the class-aware splits (most queries no longer reach the vote)
+
+```
+predict/1000      learner 41.2 ns   tree 37.1 ns   improved 51.1 ns   naive 24.9 ns
+predict/10000     learner 80.9 ns   tree 78.9 ns   improved 91.4 ns   naive 67.7 ns
+predict/100000    learner 114 ns    tree 110 ns    improved 136 ns    naive 98.1 ns
 ```
 */
 
