@@ -328,7 +328,7 @@ fn tied_median_threshold(values: impl Iterator<Item = f64> + Clone, m: f64, half
 }
 
 /// Moves the items satisfying `left` to the front; returns how many there are.
-fn partition(idx: &mut [u32], left: impl Fn(u32) -> bool) -> usize {
+pub(super) fn partition<T: Copy>(idx: &mut [T], left: impl Fn(T) -> bool) -> usize {
     let mut n = 0;
     for i in 0..idx.len() {
         if left(idx[i]) {

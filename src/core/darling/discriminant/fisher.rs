@@ -116,17 +116,22 @@ mod tests {
         set
     }
 
+    /// Every exemplar of `set` as a cell member.
+    fn members_of(set: &TrainingSet) -> Vec<Entry> {
+        (0..set.len() as u32)
+            .map(|index| Entry {
+                key: 0,
+                index,
+                success: set.success(index as usize),
+            })
+            .collect()
+    }
+
     #[test]
     fn unrolled_moments_equal_the_general_ones() {
         for dims in 2..=4 {
             let set = uniform_set(300, dims, 7);
-            let members: Vec<Entry> = (0..300u32)
-                .map(|index| Entry {
-                    key: 0,
-                    index,
-                    success: set.success(index as usize),
-                })
-                .collect();
+            let members = members_of(&set);
             let origin = set.location(0).to_vec();
             let stride = 1 + dims + dims * dims;
             let (mut unrolled, mut general) = (vec![0.0; 2 * stride], vec![0.0; 2 * stride]);
@@ -150,13 +155,7 @@ mod tests {
             let x: Vec<f64> = (0..3).map(|_| r.random::<f64>()).collect();
             set.push(&x, x[0] + 2.0 * x[1] - x[2] > 1.0).unwrap();
         }
-        let members: Vec<Entry> = (0..3000u32)
-            .map(|index| Entry {
-                key: 0,
-                index,
-                success: set.success(index as usize),
-            })
-            .collect();
+        let members = members_of(&set);
         let w = fisher_direction(&set, &members, &mut Vec::new()).unwrap();
         let normal = [1.0, 2.0, -1.0].map(|v: f64| v / 6f64.sqrt());
         let cos: f64 = w.iter().zip(normal).map(|(a, b)| a * b).sum();

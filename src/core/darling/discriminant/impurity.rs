@@ -2,7 +2,7 @@
 //! projections sorted once ([`least_impure`]) or binned first
 //! ([`binned_least_impure`]).
 
-use super::super::build::split_between;
+use super::super::build::{partition, split_between};
 
 /// Bins the discriminant's projections are counted in; the cut is then
 /// sought exactly among the projections either side of the best bin edge,
@@ -99,7 +99,7 @@ pub(super) fn binned_least_impure(keys: &mut [u64], total: f64) -> Option<(f64, 
         keys.sort_unstable();
         return least_impure(keys.iter().map(|&k| (k & !1, k & 1 == 1)), n, total);
     };
-    let near = partition_keys(keys, |k| {
+    let near = partition(keys, |k| {
         let at = bin(k);
         at == a || at == b
     });
@@ -139,18 +139,6 @@ fn best_bin_edge(
         last = Some(b);
     }
     best.map(|(_, a, b, below)| (a, b, below))
-}
-
-/// Moves the keys for which `near` holds to the front; returns their count.
-fn partition_keys(keys: &mut [u64], near: impl Fn(u64) -> bool) -> usize {
-    let mut n = 0;
-    for i in 0..keys.len() {
-        if near(keys[i]) {
-            keys.swap(n, i);
-            n += 1;
-        }
-    }
-    n
 }
 
 /// The inverse of [`ordered_bits`].
