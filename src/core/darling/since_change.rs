@@ -48,7 +48,7 @@ impl SinceChange {
         // Each sampled exemplar is its own nearest: rank + 1.
         let mut d2: Vec<f64> = (0..set.len())
             .step_by(step)
-            .filter_map(|i| vote.kth_d2(set.location(i), COVER_RANK + 1))
+            .filter_map(|i| vote.nearest(set.location(i)).kth_d2(COVER_RANK + 1))
             .collect();
         let mid = d2.len() / 2;
         let (_, median, _) = d2.select_nth_unstable_by(mid, f64::total_cmp);
@@ -62,13 +62,12 @@ impl SinceChange {
     /// The answer of the new evidence at `query`, or `None` where it does
     /// not cover the query or cannot decide.
     pub(super) fn answer(&self, query: &[f64]) -> Option<bool> {
-        let d2 = self.vote.kth_d2(query, COVER_RANK)?;
-        if d2 > self.cover_d2 {
+        // One search gives the coverage and, if the splits defer, the vote.
+        let nearest = self.vote.nearest(query);
+        if nearest.kth_d2(COVER_RANK)? > self.cover_d2 {
             return None;
         }
-        self.discriminant
-            .decide(query)
-            .or_else(|| self.vote.majority(query))
+        self.discriminant.decide(query).or_else(|| nearest.majority())
     }
 }
 

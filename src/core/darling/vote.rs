@@ -104,25 +104,16 @@ impl Vote {
         id
     }
 
-    /// Squared distance from `query` to its `k`-th nearest exemplar
-    /// (`1 <= k <= NEIGHBOURS`), or `None` with fewer exemplars.
-    pub(super) fn kth_d2(&self, query: &[f64], k: usize) -> Option<f64> {
-        let best = self.nearest(query);
-        (k >= 1 && k <= best.len).then(|| best.found[k - 1].d2)
-    }
-
     /// The majority outcome of the [`NEIGHBOURS`] exemplars nearest `query`,
     /// or `None` when the vote ties (fewer exemplars than that, evenly split)
     /// or there are none.
     pub(super) fn majority(&self, query: &[f64]) -> Option<bool> {
-        let best = self.nearest(query);
-        let successes = best.found[..best.len].iter().filter(|c| c.success).count();
-        let failures = best.len - successes;
-        (successes != failures).then_some(successes > failures)
+        self.nearest(query).majority()
     }
 
-    /// The [`NEIGHBOURS`] exemplars nearest `query`, sorted.
-    fn nearest(&self, query: &[f64]) -> Best {
+    /// The [`NEIGHBOURS`] exemplars nearest `query`, sorted; one search
+    /// serves both a distance and the vote.
+    pub(super) fn nearest(&self, query: &[f64]) -> Best {
         let mut best = Best::default();
         if !self.nodes.is_empty() {
             // Per-dimension distance from the query to the current cell,
@@ -206,12 +197,25 @@ impl Candidate {
 
 /// The nearest candidates so far, sorted.
 #[derive(Default)]
-struct Best {
+pub(super) struct Best {
     found: [Candidate; NEIGHBOURS],
     len: usize,
 }
 
 impl Best {
+    /// Squared distance to the `k`-th nearest (`1 <= k <= NEIGHBOURS`), or
+    /// `None` with fewer exemplars.
+    pub(super) fn kth_d2(&self, k: usize) -> Option<f64> {
+        (k >= 1 && k <= self.len).then(|| self.found[k - 1].d2)
+    }
+
+    /// Their majority outcome, `None` on a tie or with none.
+    pub(super) fn majority(&self) -> Option<bool> {
+        let successes = self.found[..self.len].iter().filter(|c| c.success).count();
+        let failures = self.len - successes;
+        (successes != failures).then_some(successes > failures)
+    }
+
     fn bound(&self) -> f64 {
         if self.len < NEIGHBOURS {
             f64::INFINITY
