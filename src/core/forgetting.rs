@@ -407,17 +407,16 @@ impl ExemplarStore {
     /// ones remain beside them.
     pub fn training_set(&self) -> TrainingSet {
         let mut set = TrainingSet::with_capacity(self.dims, self.len());
+        let start = self.alarm.episode().map(|episode| episode.start);
+        let mut since = TrainingSet::new(self.dims);
         for e in self.iter() {
             set.push_unchecked(e.location, e.success);
-        }
-        if let Some(episode) = self.alarm.episode() {
-            let mut since = TrainingSet::new(self.dims);
-            for e in self.iter().filter(|e| e.id >= episode.start) {
+            if start.is_some_and(|start| e.id >= start) {
                 since.push_unchecked(e.location, e.success);
             }
-            if since.len() < set.len() {
-                set.set_since_change(since);
-            }
+        }
+        if start.is_some() && since.len() < set.len() {
+            set.set_since_change(since);
         }
         set
     }
