@@ -13,7 +13,7 @@ pub const QUERIES: usize = 500;
 /// One stream: observations, the concept phase each was made in, and the
 /// truth of every query point in every phase.
 pub struct Stream {
-    pub name: &'static str,
+    pub name: String,
     pub dims: usize,
     /// Row-major observations, `dims` per row.
     pub xs: Vec<f64>,
@@ -64,7 +64,7 @@ pub fn gripper_jam(seed: u64) -> Stream {
     };
     let queries: &[SuperquadricObject] = experiment.queries();
     let mut sim = GraspSimulator::new(config.gripper, config.objects, 0.0, seed).expect("valid");
-    let mut s = empty("gripper_jam", 2, Some(jam_at));
+    let mut s = Stream::empty(named("gripper_jam", seed), 2, Some(jam_at));
     for t in 1..=trials {
         let fingers = config.fingers_at(t);
         let trial = sim.trial(map.orientation, map.approach, fingers);
@@ -95,7 +95,7 @@ pub fn rotation_4d(seed: u64) -> Stream {
             > 0.0
     };
     let mut r = rng(seed, 0);
-    let mut s = empty("rotation_4d", 4, Some(change));
+    let mut s = Stream::empty(named("rotation_4d", seed), 4, Some(change));
     for i in 0..n {
         let x: Vec<f64> = (0..4).map(|_| r.random::<f64>()).collect();
         let phase = usize::from(i >= change);
@@ -115,7 +115,7 @@ pub fn label_noise(seed: u64) -> Stream {
     let n = 5000;
     let inside = |x: &[f64]| x[0] * x[0] + x[1] * x[1] < 1.0;
     let mut r = rng(seed, 0);
-    let mut s = empty("label_noise", 2, None);
+    let mut s = Stream::empty(named("label_noise", seed), 2, None);
     for _ in 0..n {
         let x = [r.random_range(-1.5..1.5), r.random_range(-1.5..1.5)];
         let flip = r.random_bool(0.2);
@@ -136,7 +136,7 @@ pub fn sampling_shift(seed: u64) -> Stream {
     let (n_a, n_b) = (3000, 9000);
     let concept = |x: &[f64]| x[1] > 0.5 + 0.25 * (2.0 * std::f64::consts::PI * x[0]).sin();
     let mut r = rng(seed, 0);
-    let mut s = empty("sampling_shift", 2, Some(n_a));
+    let mut s = Stream::empty(named("sampling_shift", seed), 2, Some(n_a));
     for i in 0..n_a + n_b {
         let phase = u8::from(i >= n_a);
         let x0 = 0.5 * r.random::<f64>() + 0.5 * f64::from(phase);
@@ -151,6 +151,11 @@ pub fn sampling_shift(seed: u64) -> Stream {
     s
 }
 
+/// The file name of a tuning stream: its name and seed.
+fn named(name: &str, seed: u64) -> String {
+    format!("{name}_s{seed}")
+}
+
 /// Every stream of the benchmark, seeded.
 pub fn all(seed: u64) -> Vec<Stream> {
     vec![
@@ -161,21 +166,23 @@ pub fn all(seed: u64) -> Vec<Stream> {
     ]
 }
 
-fn empty(name: &'static str, dims: usize, change_at: Option<usize>) -> Stream {
-    Stream {
-        name,
-        dims,
-        xs: Vec::new(),
-        successes: Vec::new(),
-        phases: Vec::new(),
-        change_at,
-        queries: Vec::new(),
-        truth: [Vec::new(), Vec::new()],
-    }
-}
-
 impl Stream {
-    fn push(&mut self, x: &[f64], success: bool, phase: u8) {
+    /// A stream without observations or query points.
+    pub fn empty(name: String, dims: usize, change_at: Option<usize>) -> Stream {
+        Stream {
+            name,
+            dims,
+            xs: Vec::new(),
+            successes: Vec::new(),
+            phases: Vec::new(),
+            change_at,
+            queries: Vec::new(),
+            truth: [Vec::new(), Vec::new()],
+        }
+    }
+
+    /// Appends one observation.
+    pub fn push(&mut self, x: &[f64], success: bool, phase: u8) {
         self.xs.extend_from_slice(x);
         self.successes.push(success);
         self.phases.push(phase);
