@@ -1,8 +1,9 @@
 //! One prediction on a built tree: [`Learner::predict`] (what `darling
 //! replay` and the ROS service call, input check included),
-//! [`DarlingTree::predict`] (paper variant, and improved: plus the walk of
-//! the class-aware splits, and the vote of the nine nearest exemplars where
-//! they leave the answer open), and the boxed [`NaiveTree`] descent.
+//! [`DarlingTree::predict`], the improved variant's live answer (the nine
+//! exemplars nearest the query in a store that learned the same N trials,
+//! `improved`), and the boxed [`NaiveTree`] descent. The notes below before
+//! 2026-12-19 measured an earlier improved answer read from the tree.
 //!
 //! Trees are built over the first N trials of the paper's gripper stream;
 //! queries are (a_x, a_y) of fresh objects from the same distribution,
@@ -58,7 +59,12 @@ fn predict(c: &mut Criterion) {
             .variant(Variant::Improved)
             .check()
             .expect("valid");
-        let improved = DarlingTree::build(&set, &improved_params);
+        let mut improved = Learner::new(2, improved_params).expect("two attributes");
+        for i in 0..n {
+            improved
+                .observe(set.location(i), set.success(i))
+                .expect("valid trial");
+        }
         let mut learner = Learner::new(2, params.clone()).expect("two attributes");
         learner.install_tree(tree.clone());
 
@@ -82,8 +88,7 @@ fn predict(c: &mut Criterion) {
                     .feasible
             })
         });
-        // The improved variant's answer: the tree's region plus the vote of
-        // the nine nearest exemplars.
+        // The improved variant's answer, read from the live store.
         group.bench_function("improved", |b| {
             b.iter(|| {
                 i = (i + 1) % QUERIES;

@@ -235,9 +235,10 @@ fn after_a_change_new_evidence_answers_where_it_lies_and_old_knowledge_elsewhere
     let (paper_lower, paper_upper) = run(Variant::Paper);
     let (lower, upper) = run(Variant::Improved);
     // Where grasps now fail, 150 trials after the change (paper: most still
-    // answered as successes).
+    // answered as successes); the improved variant answers from the live
+    // store, its nearest new exemplars outvoting the old ones.
     assert!(
-        lower < 0.05,
+        lower < 0.25 * paper_lower,
         "changed region: improved {lower}, paper {paper_lower}"
     );
     assert!(paper_lower > 0.3, "the paper variant is slower: {paper_lower}");

@@ -2,7 +2,10 @@
 
 use std::collections::{HashMap, HashSet};
 
-use darling_grasp::core::{DarlingTree, ExemplarStore, LearnerParams, Region, TrainingSet, wilson_interval};
+use darling_grasp::core::{
+    DarlingTree, ExemplarStore, Learner, LearnerParams, Prediction, Region, TrainingSet, Variant,
+    wilson_interval,
+};
 use proptest::prelude::*;
 
 /// Points on a coarse grid (many ties and duplicates) or continuous.
@@ -39,8 +42,82 @@ fn holds(region: &Region<'_>, root: &Region<'_>, q: &[f64]) -> bool {
     })
 }
 
+/// One coherent answer: p− > p_min implies feasible, p+ < p_max implies
+/// infeasible, the interval is eq. 2's over `successes` of `support`, and no
+/// evidence is support 0 with no interval (NaN bounds on the wire) and not feasible.
+fn assert_coherent(
+    p: &Prediction<'_>,
+    params: &darling_grasp::core::LearnerValidParams,
+) -> Result<(), TestCaseError> {
+    prop_assert!(p.successes <= p.support);
+    match p.interval {
+        None => {
+            prop_assert_eq!(p.support, 0);
+            prop_assert!(!p.feasible);
+        }
+        Some(i) => {
+            prop_assert!(p.support > 0);
+            let expected =
+                wilson_interval(u64::from(p.successes), u64::from(p.support), params.coefficient());
+            prop_assert_eq!(Some(i), expected);
+            if i.lower > params.p_min() {
+                prop_assert!(
+                    p.feasible,
+                    "p_lower {} > p_min {} but infeasible",
+                    i.lower,
+                    params.p_min()
+                );
+            }
+            if i.upper < params.p_max() {
+                prop_assert!(
+                    !p.feasible,
+                    "p_upper {} < p_max {} but feasible",
+                    i.upper,
+                    params.p_max()
+                );
+            }
+        }
+    }
+    Ok(())
+}
+
 proptest! {
     #![proptest_config(ProptestConfig::with_cases(256))]
+
+    #[test]
+    fn every_answer_of_both_variants_is_coherent(
+        (k, data) in (1usize..5).prop_flat_map(|k| (Just(k), points(k, 250))),
+        queries in prop::collection::vec(prop::collection::vec(-12.0f64..12.0, 4), 1..8),
+        rebuild_every in 1usize..60,
+        thresholds in (0.0f64..=1.0, 0.0f64..=1.0),
+        alpha in 0.01f64..0.99,
+        improved in any::<bool>(),
+        neighbours in 1usize..20,
+    ) {
+        let (p_min, p_max) = if thresholds.0 >= thresholds.1 { thresholds } else { (thresholds.1, thresholds.0) };
+        let variant = if improved { Variant::Improved } else { Variant::Paper };
+        let params = LearnerParams::default()
+            .variant(variant)
+            .rebuild_every(rebuild_every)
+            .p_min(p_min)
+            .p_max(p_max)
+            .alpha(alpha)
+            .answer_neighbours(neighbours)
+            .answer_min_new(neighbours.min(3))
+            .check()
+            .unwrap();
+        let mut learner = Learner::new(k, params.clone()).unwrap();
+        // Every answer, before the first tree, between rebuilds and after them.
+        for (p, s) in &data {
+            for q in &queries {
+                assert_coherent(&learner.predict(&q[..k]).unwrap(), &params)?;
+            }
+            learner.observe_and_rebuild(p, *s).unwrap();
+        }
+        for q in &queries {
+            assert_coherent(&learner.predict(&q[..k]).unwrap(), &params)?;
+        }
+    }
 
     #[test]
     fn every_point_lies_in_exactly_one_region(

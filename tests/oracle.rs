@@ -360,3 +360,118 @@ mod reference {
         assert_eq!(ids, vec![3, 0, 1, 2]);
     }
 }
+
+/// The improved variant's live answer (a search in the store's changing
+/// index, the change-episode rule, the interval and label over the same
+/// evidence) against a brute-force reading of the exemplars, at random
+/// queries and at stored points, through a concept change that raises the
+/// alarm, between rebuilds and after them.
+#[test]
+fn improved_live_answers_equal_a_brute_force_reading_of_the_store() {
+    use darling_grasp::core::{Learner, Variant};
+    let mut episodes = 0;
+    for (dims, seed, k, min_new) in [
+        (2, 1, 9, 3),
+        (3, 2, 5, 1),
+        (1, 3, 15, 15),
+        (4, 4, 1, 1),
+        (6, 5, 64, 7),
+    ] {
+        let params = LearnerParams::default()
+            .variant(Variant::Improved)
+            .answer_neighbours(k)
+            .answer_min_new(min_new)
+            .check()
+            .unwrap();
+        let mut learner = Learner::new(dims, params.clone()).unwrap();
+        let mut rng = ChaCha8Rng::seed_from_u64(seed);
+        for step in 0..2500 {
+            let x: Vec<f64> = (0..dims).map(|_| rng.random::<f64>()).collect();
+            // The concept flips halfway (and at a coarse grid, points coincide).
+            let x: Vec<f64> = if step % 5 == 0 {
+                x.iter().map(|v| (v * 4.0).round() / 4.0).collect()
+            } else {
+                x
+            };
+            let success = (x[0] < 0.5) ^ (step >= 1250);
+            learner.observe_and_rebuild(&x, success).unwrap();
+            if step % 13 != 0 {
+                continue;
+            }
+            let since = learner
+                .store()
+                .training_set()
+                .since_change()
+                .map_or(0, |s| s.len());
+            episodes += usize::from(since > 0);
+            let mut queries: Vec<Vec<f64>> = (0..8)
+                .map(|_| (0..dims).map(|_| rng.random_range(-0.2..1.2)).collect())
+                .collect();
+            queries.extend(learner.exemplars().take(4).map(|e| e.location.to_vec()));
+            for q in &queries {
+                let ours = learner.predict(q).unwrap();
+                let naive = naive_live(&learner, &params, since, q);
+                assert_eq!(
+                    (ours.feasible, ours.successes, ours.support, ours.interval),
+                    naive,
+                    "dims {dims} seed {seed} step {step} query {q:?}"
+                );
+            }
+        }
+        assert!(
+            episodes > 0,
+            "dims {dims} seed {seed}: the change never raised the alarm"
+        );
+    }
+}
+
+/// (feasible, successes, support, interval) from every exemplar: sorted by
+/// (squared distance, id), the first k; during an episode (`since` newest
+/// exemplars) only the new ones when at least `min_new` of the k are new.
+fn naive_live(
+    learner: &darling_grasp::core::Learner,
+    params: &LearnerValidParams,
+    since: usize,
+    q: &[f64],
+) -> (bool, u32, u32, Option<darling_grasp::core::Interval>) {
+    let mut all: Vec<(f64, u64, bool)> = learner
+        .exemplars()
+        .map(|e| {
+            (
+                e.location
+                    .iter()
+                    .zip(q)
+                    .map(|(a, b)| (a - b) * (a - b))
+                    .sum::<f64>(),
+                e.id,
+                e.success,
+            )
+        })
+        .collect();
+    let mut ids: Vec<u64> = all.iter().map(|e| e.1).collect();
+    ids.sort_unstable();
+    let start = if since > 0 {
+        ids[ids.len() - since]
+    } else {
+        u64::MAX
+    };
+    all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
+    all.truncate(params.answer_neighbours());
+    let new = all.iter().filter(|e| e.1 >= start).count();
+    if new >= params.answer_min_new() {
+        all.retain(|e| e.1 >= start);
+    }
+    let n = all.len() as u32;
+    let x = all.iter().filter(|e| e.2).count() as u32;
+    let interval = darling_grasp::core::wilson_interval(u64::from(x), u64::from(n), params.coefficient());
+    let feasible = interval.is_some_and(|i| {
+        if i.lower > params.p_min() {
+            true
+        } else if i.upper < params.p_max() {
+            false
+        } else {
+            2 * x > n
+        }
+    });
+    (feasible, x, n, interval)
+}

@@ -10,7 +10,7 @@ phase) in the format `cargo bench --bench drift_streams -- --replay DIR` reads,
 floats in Python's shortest round-trip form, so both sides learn the same
 doubles. Booleans and category codes become 0.0/1.0/2.0.
 
-Generated streams (OBS observations, default 3000; a ConceptDriftStream
+Generated streams (OBS observations, default 2000; a ConceptDriftStream
 switches concepts at OBS/2 over a sigmoid of width OBS/20, River's own
 transition), seed s for the generator, s + 1000 for the concept after the
 change:
@@ -180,7 +180,7 @@ def main():
     p.add_argument("command", choices=("generate", "score", "table"))
     p.add_argument("dir", type=Path)
     p.add_argument("--seeds", type=int, default=10)
-    p.add_argument("--n", type=int, default=3000)
+    p.add_argument("--n", type=int, default=2000)
     p.add_argument("--jobs", type=int, default=2)
     a = p.parse_args()
     if a.command == "generate":

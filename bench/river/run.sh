@@ -41,7 +41,8 @@ heldout() {
 tuning() {
     local out="$1"
     cargo bench --bench drift_streams -- --out "$out" --seeds 0,1
-    "$py" "$here/drift_streams.py" "$out" --jobs "$jobs"
+    "$py" "$here/drift_streams.py" score "$out" --jobs "$jobs"
+    "$py" "$here/drift_streams.py" table "$out"
 }
 
 case "$what" in

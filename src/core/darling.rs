@@ -5,10 +5,6 @@
 //! flat side array, so a query is a pointer-free walk with no allocation.
 
 mod build;
-mod discriminant;
-mod empty_regions;
-mod since_change;
-pub mod vote;
 
 use super::error::CoreError;
 use super::exemplar::{TrainingSet, check_point};
@@ -28,14 +24,6 @@ pub struct DarlingTree {
     /// The k-D leaves (roots of the 2^k trees) and the exemplars each holds.
     kd_leaves: Vec<(u32, u32)>,
     exemplars: usize,
-    /// Improved variant: the exemplars whose nearest vote decides `feasible`.
-    vote: Option<vote::Vote>,
-    /// Improved variant: the class-aware splits that decide `feasible`
-    /// where their leaf holds enough exemplars.
-    discriminant: Option<discriminant::Discriminant>,
-    /// Improved variant, during a change episode: the evidence since the
-    /// change, which answers where it covers the query.
-    since_change: Option<since_change::SinceChange>,
 }
 
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -71,13 +59,14 @@ pub struct Label {
     pub interval: Option<Interval>,
 }
 
-/// What the tree says about one query point.
+/// What a learner says about one query point: every field is read from one
+/// body of evidence, `support` exemplars of which `successes` succeeded.
 ///
-/// Under the improved variant `feasible` is the label of the query's leaf
-/// among the class-aware splits (`discriminant`) where that leaf is pure and
-/// holds enough exemplars, and the vote of the stored exemplars nearest the
-/// query ([`vote`]) elsewhere; `interval`, `support` and `successes` always
-/// describe the DARLING region.
+/// From a tree (the paper variant) that evidence is the query's region and
+/// `feasible` is its label; from the improved variant's live store it is the
+/// exemplars nearest the query ([`crate::core::learner::live`]). Either way
+/// p− > p_min implies `feasible` and p+ < p_max implies not, and no evidence
+/// means support 0 and no interval.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Prediction<'t> {
     /// Whether a grasp is predicted to succeed.
@@ -88,7 +77,8 @@ pub struct Prediction<'t> {
     pub support: u32,
     /// Successes among them.
     pub successes: u32,
-    /// The region the query fell in; `None` before any tree was built.
+    /// The region the query fell in; `None` before any tree was built and
+    /// for an answer not read from a tree.
     pub region: Option<Region<'t>>,
 }
 
@@ -140,14 +130,8 @@ impl DarlingTree {
         let Node::Leaf(label) = self.nodes[id] else {
             unreachable!("leaf_of returns leaves")
         };
-        // Evidence since a change answers where it covers the query; a small
-        // discriminant leaf defers to the vote; a tied vote (a store of fewer
-        // than nine, evenly split) keeps the region's label.
-        let since = self.since_change.as_ref().and_then(|s| s.answer(query));
-        let decided = || self.discriminant.as_ref().and_then(|t| t.decide(query));
-        let voted = || self.vote.as_ref().and_then(|v| v.majority(query));
         Prediction {
-            feasible: since.or_else(decided).or_else(voted).unwrap_or(label.feasible),
+            feasible: label.feasible,
             interval: label.interval,
             support: label.support,
             successes: label.successes,

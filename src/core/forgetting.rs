@@ -383,6 +383,45 @@ impl ExemplarStore {
         Ok(out.iter().map(|nb| self.exemplar(nb.slot as usize)).collect())
     }
 
+    /// The evidence at `query` from the live store: successes and count
+    /// among its `k` nearest stored exemplars (fewer when the store holds
+    /// fewer; ties older first), searched without changing anything, so an
+    /// answer reflects every observation learned before it.
+    ///
+    /// During a change episode of the alarm ([`prequential_alarm::Episode`])
+    /// only the exemplars stored since the change count, where at least
+    /// `min_new` of the `k` are such: next to new evidence, the old evidence
+    /// that forgetting has not cleared yet no longer speaks.
+    /// `query` must be checked.
+    pub(crate) fn nearest_outcomes(&self, query: &[f64], k: usize, min_new: usize) -> (u32, u32) {
+        let points = Slots {
+            dims: self.dims,
+            locations: &self.locations,
+            ids: &self.ids,
+        };
+        let mut out = Vec::with_capacity(k);
+        let mut stack = [0.0f64; 16];
+        let mut heap;
+        let offsets: &mut [f64] = if self.dims <= stack.len() {
+            &mut stack[..self.dims]
+        } else {
+            heap = vec![0.0; self.dims];
+            &mut heap
+        };
+        self.index.nearest_shared(&points, query, k, &mut out, offsets);
+        let start = self.alarm.episode().map(|episode| episode.start);
+        let is_new = |nb: &Neighbour| start.is_some_and(|start| self.ids[nb.slot as usize] >= start);
+        let new = out.iter().filter(|nb| is_new(nb)).count();
+        let counted = |nb: &&Neighbour| new < min_new || is_new(nb);
+        let n = out.iter().filter(counted).count();
+        let successes = out
+            .iter()
+            .filter(counted)
+            .filter(|nb| self.successes[nb.slot as usize])
+            .count();
+        (successes as u32, n as u32)
+    }
+
     fn exemplar(&self, slot: usize) -> Exemplar<'_> {
         Exemplar {
             id: self.ids[slot],

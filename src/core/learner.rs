@@ -2,18 +2,21 @@
 //!
 //! The schedule is the paper's (§4): every observation is forgotten around
 //! and inserted at once; the tree is rebuilt every `rebuild_every`
-//! observations, and predictions use the last tree built. An adapter that
+//! observations, and the paper variant's predictions use the last tree
+//! built. The improved variant answers from the live store instead
+//! ([`live`]); its tree only shows the regions (plots, inspection). An adapter that
 //! must not block (the ROS node) takes [`Learner::take_training_set`],
 //! builds the tree elsewhere, and hands it back with [`Learner::install_tree`]
 //! while the old tree keeps answering.
 
+pub mod live;
 mod parts;
 
 use super::darling::{DarlingTree, Prediction};
 use super::error::CoreError;
 use super::exemplar::{Exemplar, TrainingSet, check_point};
 use super::forgetting::{ExemplarStore, Forgotten};
-use super::params::LearnerValidParams;
+use super::params::{LearnerValidParams, Variant};
 
 /// What one observation did.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
@@ -106,9 +109,15 @@ impl Learner {
         self.tree = Some(tree);
     }
 
-    /// Predicts with the last built tree; nothing is feasible before the first.
+    /// The paper variant predicts with the last built tree (nothing is
+    /// feasible before the first); the improved variant answers from the
+    /// live store ([`live`]), so its answer reflects every observation
+    /// learned before it, rebuilt or not.
     pub fn predict(&self, query: &[f64]) -> Result<Prediction<'_>, CoreError> {
         check_point(query, self.dims())?;
+        if self.params.variant() == Variant::Improved {
+            return Ok(live::answer(&self.store, &self.params, query));
+        }
         Ok(match &self.tree {
             Some(tree) => tree.predict_checked(query),
             None => Prediction::NO_TREE,

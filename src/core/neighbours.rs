@@ -264,6 +264,27 @@ impl NeighbourIndex {
         self.offsets = offsets;
     }
 
+    /// The `m` nearest points to `query`, nearest first, into `out`, through
+    /// a shared reference (answers read the live index while nothing
+    /// changes it); `offsets` is the caller's scratch, one per dimension.
+    /// At most `SORTED_MAX` neighbours (more are cut to that).
+    pub(crate) fn nearest_shared(
+        &self,
+        points: &impl Points,
+        query: &[f64],
+        m: usize,
+        out: &mut Vec<Neighbour>,
+        offsets: &mut [f64],
+    ) {
+        out.clear();
+        let m = m.min(SORTED_MAX);
+        if m == 0 || self.nodes.is_empty() {
+            return;
+        }
+        offsets.fill(0.0);
+        self.search_dims(points, query, offsets, &mut Best::Sorted(out, m));
+    }
+
     /// [`Self::search`] from the root, with the distance unrolled for the
     /// robot's 2 to 4 attributes (a fixed length unrolls: 5 % fewer
     /// instructions over the rotation drift stream).

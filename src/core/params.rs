@@ -109,12 +109,16 @@ pub struct LearnerValidParams {
     max_split_dims: usize,
     variant: Variant,
     tau_contradicted: f64,
+    answer_neighbours: usize,
+    answer_min_new: usize,
 }
 
 /// Largest accepted `max_depth`; deeper 2^k trees only split noise.
 pub const MAX_DEPTH_LIMIT: u32 = 32;
 /// Largest accepted `max_split_dims`: 2^8 = 256 children per split.
 pub const MAX_SPLIT_DIMS_LIMIT: usize = 8;
+/// Largest accepted `answer_neighbours` (the live search keeps a sorted array of them).
+pub const ANSWER_NEIGHBOURS_LIMIT: usize = 64;
 /// Largest accepted `bin_size` and `rebuild_every`, a guard against absurd values.
 pub const COUNT_LIMIT: usize = 1 << 30;
 
@@ -134,6 +138,8 @@ impl Default for LearnerParams {
             max_split_dims: 4,
             variant: Variant::Paper,
             tau_contradicted: 0.5,
+            answer_neighbours: 9,
+            answer_min_new: 3,
         })
     }
 }
@@ -200,6 +206,22 @@ impl LearnerParams {
         /// outcome the new observation contradicts. Default 0.5.
         tau_contradicted: f64
     );
+    setter!(
+        /// Improved variant only: how many stored exemplars nearest the query
+        /// give its answer ([`crate::core::learner`]'s live answer), in [1, 64].
+        /// Default 9, the vote size chosen on the tuning drift streams (seeds
+        /// 0 and 1; 5 and 15 were also tried there).
+        answer_neighbours: usize
+    );
+    setter!(
+        /// Improved variant only: during a change episode of the store's alarm,
+        /// the answer counts only the exemplars stored since the change among
+        /// the `answer_neighbours` nearest when at least this many of them
+        /// are new, in [1, answer_neighbours]. Default 3 (chosen on the tuning
+        /// drift streams, seeds 0 and 1: jam error every 10 observations
+        /// 0.0315 and 0.0300 without, 0.0298 and 0.0254 with it).
+        answer_min_new: usize
+    );
 
     /// Validates every parameter, reporting the first one out of range.
     pub fn check_ref(&self) -> Result<&LearnerValidParams, ParamError> {
@@ -223,6 +245,20 @@ impl LearnerParams {
             p.rebuild_every as u64,
             1,
             COUNT_LIMIT as u64,
+        )?;
+        count_in(
+            "answer_neighbours",
+            "[1, 64]",
+            p.answer_neighbours as u64,
+            1,
+            ANSWER_NEIGHBOURS_LIMIT as u64,
+        )?;
+        count_in(
+            "answer_min_new",
+            "[1, answer_neighbours]",
+            p.answer_min_new as u64,
+            1,
+            p.answer_neighbours as u64,
         )?;
         count_in("bin_size", "[1, 2^30]", p.bin_size as u64, 1, COUNT_LIMIT as u64)?;
         count_in(
@@ -315,6 +351,14 @@ impl LearnerValidParams {
     /// Forgetting rate of a contradicted neighbour (improved variant).
     pub fn tau_contradicted(&self) -> f64 {
         self.tau_contradicted
+    }
+    /// Exemplars behind an improved-variant answer.
+    pub fn answer_neighbours(&self) -> usize {
+        self.answer_neighbours
+    }
+    /// New exemplars among them that make an answer count only the new ones.
+    pub fn answer_min_new(&self) -> usize {
+        self.answer_min_new
     }
 }
 

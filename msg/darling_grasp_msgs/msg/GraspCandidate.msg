@@ -7,19 +7,26 @@ string orientation
 # Approach: the object axis the gripper travels along, one of "x", "y", "z".
 string approach
 
-# true when the learned selection map predicts the grasp succeeds. Variant
-# "paper": the region's label (p_lower > p_min; a region still indeterminate at
-# the deepest split takes its majority). Variant "improved": most of the 9
-# stored trials nearest the object succeeded.
+# The four fields below are read from one body of evidence: `support` stored
+# trials, of which some succeeded. Variant "paper": the trials in the region of
+# the last built tree that the object falls in. Variant "improved": the 9
+# stored trials nearest the object in the live store (after a detected change,
+# only those since the change when at least 3 of the 9 are), so the answer
+# reflects every outcome learned before the request.
+
+# true when the grasp is predicted to succeed: p_lower > p_min gives true,
+# p_upper < p_max gives false, and an interval between the two takes the
+# majority of the trials. false when there is no evidence (support 0).
 bool feasible
 
-# Lower bound of the success probability of the region the object falls in
-# (Wilson score interval at confidence 1 - alpha), in [0, 1].
-# NaN when the region holds no exemplars (no evidence) or no map is built yet.
+# Lower bound of the success probability given that evidence (Wilson score
+# interval at confidence 1 - alpha), in [0, 1]. NaN when there is no evidence
+# (support 0: no trials there yet, or no map built yet under variant "paper").
 float64 p_lower
 
 # Upper bound of that interval, in [0, 1]; NaN exactly when p_lower is NaN.
 float64 p_upper
 
-# Number of stored exemplars in the region (the evidence behind the interval).
+# Number of stored trials behind the interval; 0 means no evidence, unlike a
+# confident failure.
 uint32 support

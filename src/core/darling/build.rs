@@ -2,9 +2,8 @@
 
 use super::{DarlingTree, Label, Node, midpoint};
 use crate::core::exemplar::TrainingSet;
-use crate::core::forgetting::prequential_alarm::window;
 use crate::core::interval::wilson_interval;
-use crate::core::params::{LearnerValidParams, Variant};
+use crate::core::params::LearnerValidParams;
 
 /// Working state of one build; consumed by [`Builder::finish`].
 pub(super) struct Builder<'a> {
@@ -28,7 +27,6 @@ impl<'a> Builder<'a> {
     pub(super) fn new(set: &'a TrainingSet, params: &'a LearnerValidParams) -> Self {
         let dims = set.dims();
         let leaves_hint = set.len() / params.bin_size().get() + 1;
-        let improved = params.variant() == Variant::Improved;
         Self {
             set,
             params,
@@ -39,12 +37,6 @@ impl<'a> Builder<'a> {
                 split_dims: Vec::new(),
                 kd_leaves: Vec::with_capacity(leaves_hint),
                 exemplars: set.len(),
-                vote: improved.then(|| super::vote::Vote::build(set)),
-                discriminant: improved.then(|| super::discriminant::Discriminant::build(set)),
-                since_change: set
-                    .since_change()
-                    .filter(|_| improved)
-                    .and_then(|s| super::since_change::SinceChange::build(s, window(params.beta()))),
             },
             scratch: Vec::with_capacity(set.len()),
             starts: Vec::new(),
@@ -228,13 +220,6 @@ impl<'a> Builder<'a> {
         (chosen, count)
     }
 
-    /// Improved variant: an empty child takes the outcome of the parent's
-    /// exemplar (`parent`) nearest to its centre, see [`super::empty_regions`].
-    fn fill_empty(&mut self, id: usize, parent: &[u32]) {
-        let feasible = super::empty_regions::nearest_outcome(self.set, parent, self.tree.region(id));
-        self.tree.nodes[id] = Node::Leaf(Label { feasible, ..EMPTY });
-    }
-
     fn quad(&mut self, id: usize, idx: &mut [u32], dims: &[u8], depth: u32) {
         let region = self.tree.region(id);
         let mut mids = [0.0f64; SPLIT_DIMS];
@@ -274,14 +259,9 @@ impl<'a> Builder<'a> {
         self.starts.resize(base + 2 * (children + 1), 0);
         let (starts, next) = self.starts[base..].split_at_mut(children + 1);
         counting_sort(idx, starts, next, code_of, &mut self.scratch);
-        let fill_empty = self.params.variant() == Variant::Improved;
         for code in 0..children {
             let range = self.starts[base + code]..self.starts[base + code + 1];
-            if fill_empty && range.is_empty() {
-                self.fill_empty(first_child + code, idx);
-            } else {
-                self.label(first_child + code, &mut idx[range], depth + 1);
-            }
+            self.label(first_child + code, &mut idx[range], depth + 1);
         }
         self.starts.truncate(base);
     }

@@ -1,0 +1,53 @@
+//! The improved variant's answer: one coherent reading of the live store.
+//!
+//! A tree answers with what the store held at its last rebuild; a robot
+//! asks between rebuilds too, and on the drift streams the answers given
+//! between rebuilds were the wrong ones right after a change. So the
+//! improved variant answers from the forgetting-filtered store itself, which
+//! every observation updates at once: the `answer_neighbours` stored
+//! exemplars nearest the query (during a change episode only the new ones
+//! among them, see [`ExemplarStore::nearest_outcomes`]) are the evidence,
+//! and everything in the answer is read from that one evidence:
+//!
+//! - `successes` of `support` exemplars, the interval of eq. 2 over them;
+//! - `feasible` by the paper's labelling rule over that interval: p− > p_min
+//!   is feasible, p+ < p_max is infeasible, an indeterminate interval takes
+//!   the majority (as the paper's deepest regions do);
+//! - no stored exemplar: support 0, no interval, not feasible.
+//!
+//! So p− > p_min implies feasible and p+ < p_max implies infeasible for every
+//! answer, whatever the parameters, and the ranking and the exploration rule,
+//! which read these fields, read the same evidence that decided `feasible`.
+
+use crate::core::darling::Prediction;
+use crate::core::forgetting::ExemplarStore;
+use crate::core::interval::{Interval, wilson_interval};
+use crate::core::params::LearnerValidParams;
+
+/// The answer at an already checked `query`.
+pub fn answer<'a>(store: &ExemplarStore, params: &LearnerValidParams, query: &[f64]) -> Prediction<'a> {
+    let (successes, support) =
+        store.nearest_outcomes(query, params.answer_neighbours(), params.answer_min_new());
+    let Some(interval) = wilson_interval(u64::from(successes), u64::from(support), params.coefficient())
+    else {
+        return Prediction::NO_TREE;
+    };
+    Prediction {
+        feasible: label(interval, successes, support, params),
+        interval: Some(interval),
+        support,
+        successes,
+        region: None,
+    }
+}
+
+/// The paper's labelling rule (fig. 4) for `successes` of `n` with `interval`.
+pub fn label(interval: Interval, successes: u32, n: u32, params: &LearnerValidParams) -> bool {
+    if interval.lower > params.p_min() {
+        true
+    } else if interval.upper < params.p_max() {
+        false
+    } else {
+        2 * u64::from(successes) > u64::from(n)
+    }
+}
