@@ -2,8 +2,8 @@
 # in the standard ROS 2 layout. Used by demo.sh and darling_grasp.launch.py.
 /**:
   ros__parameters:
-    # Both nodes use the same service name.
-    feasibility_service: /grasp_feasibility
+    # Both nodes use the same service name (relative: it follows the namespace).
+    feasibility_service: grasp_feasibility
 
 feasibility_node:
   ros__parameters:
@@ -17,7 +17,7 @@ feasibility_node:
     rebuild_every: 100
     bin_size: 10
     max_depth: 6
-    outcome_topics: [/grasp_outcomes]
+    outcome_topics: [grasp_outcomes]
 
 gripper_sim:
   ros__parameters:

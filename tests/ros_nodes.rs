@@ -374,7 +374,7 @@ fn remapping_and_parameter_files_take_effect() {
             "-r",
             "__ns:=/cell",
             "-r",
-            "/grasp_feasibility:=/cell/feasibility",
+            "grasp_feasibility:=feasibility",
             "--params-file",
             &path,
         ],
@@ -487,5 +487,110 @@ fn bad_requests_get_statuses_and_bad_outcomes_are_survived() {
         "duplicate",
     ] {
         assert!(log.contains(reason), "no logged rejection '{reason}':\n{log}");
+    }
+}
+
+/// The learner's `outcomes_accepted` and `outcomes_rejected` counters for
+/// each node in `fqns`, read from `/diagnostics` (absolute: one aggregator for
+/// every cell).
+async fn learner_counters(t: &mut TestNode, fqns: &[&str]) -> Vec<(u64, u64)> {
+    use darling_grasp::ros::std_msgs::DiagnosticArray;
+    let topic = t
+        .node
+        .create_topic(
+            &Name::parse("/diagnostics").expect("topic"),
+            DiagnosticArray::type_name(),
+            &qos::status(),
+        )
+        .expect("topic");
+    let sub = t
+        .node
+        .create_subscription::<DiagnosticArray>(&topic, Some(qos::status()))
+        .expect("subscription");
+    let mut found: Vec<Option<(u64, u64)>> = vec![None; fqns.len()];
+    let start = Instant::now();
+    while found.iter().any(Option::is_none) {
+        assert!(
+            start.elapsed() < Duration::from_secs(20),
+            "no diagnostics from {fqns:?}: {found:?}"
+        );
+        let Ok(Ok((array, _))) = tokio::time::timeout(Duration::from_secs(2), sub.async_take()).await else {
+            continue;
+        };
+        for s in array.status.iter().filter(|s| s.name.ends_with(": learner")) {
+            let value = |k: &str| {
+                s.values
+                    .iter()
+                    .find(|v| v.key == k)
+                    .and_then(|v| v.value.parse().ok())
+                    .unwrap_or(u64::MAX)
+            };
+            if let Some(i) = fqns.iter().position(|f| *f == s.hardware_id) {
+                found[i] = Some((value("outcomes_accepted"), value("outcomes_rejected")));
+            }
+        }
+    }
+    found.into_iter().flatten().collect()
+}
+
+#[test]
+fn two_cells_in_one_domain_run_side_by_side() {
+    if !run_in_private_netns("two_cells_in_one_domain_run_side_by_side") {
+        return;
+    }
+    // Both cells use the default (relative) names; only the namespace differs.
+    let domain = 95;
+    let learners: Vec<Proc> = ["__ns:=/cell_1", "__ns:=/cell_2"]
+        .iter()
+        .map(|ns| Proc::spawn(LEARNER, "feasibility_node", domain, &["--ros-args", "-r", ns]))
+        .collect();
+    let grippers: Vec<Proc> = [("/cell_1", "300"), ("/cell_2", "200")]
+        .iter()
+        .map(|(ns, trials)| {
+            let ns = format!("__ns:={ns}");
+            let trials = format!("max_trials:={trials}");
+            Proc::spawn(
+                GRIPPER,
+                "gripper_sim",
+                domain,
+                &[
+                    "--ros-args",
+                    "-r",
+                    &ns,
+                    "-p",
+                    &trials,
+                    "-p",
+                    "rate_hz:=500.0",
+                    "-p",
+                    "eval_every:=100",
+                    "-p",
+                    "eval_objects:=20",
+                    "-p",
+                    "combinations:=[z_up/z]",
+                ],
+            )
+        })
+        .collect();
+    for (g, trials) in grippers.into_iter().zip([300, 200]) {
+        let out = g.finish(Duration::from_secs(120));
+        let stdout = String::from_utf8_lossy(&out.stdout);
+        assert!(
+            out.status.success() && stdout.contains(&format!("summary: trials={trials} ")),
+            "{:?}\n{stdout}\n{}",
+            out.status,
+            String::from_utf8_lossy(&out.stderr)
+        );
+    }
+    run_local(async {
+        let mut t = TestNode::new(domain);
+        let counters =
+            learner_counters(&mut t, &["/cell_1/feasibility_node", "/cell_2/feasibility_node"]).await;
+        // Each learner learned exactly its own cell's trials: had the names
+        // collided, each would have seen both grippers' 500.
+        assert_eq!(counters[0].0, 300, "cell_1: {counters:?}");
+        assert_eq!(counters[1].0, 200, "cell_2: {counters:?}");
+    });
+    for l in learners {
+        l.stop();
     }
 }

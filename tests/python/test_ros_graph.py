@@ -198,7 +198,7 @@ def test_parameters_list_get_set_and_refuse(learner, rclpy_node):
     for n in ["alpha", "p_min", "p_max", "tau", "beta", "theta", "rebuild_every", "bin_size", "outcome_topics"]:
         assert n in names, names
     got = call(rclpy_node, getter, GetParameters.Request(names=["alpha", "rebuild_every", "outcome_topics"]))
-    assert [_value(v) for v in got.values] == [0.5, 10, ["/grasp_outcomes"]]
+    assert [_value(v) for v in got.values] == [0.5, 10, ["grasp_outcomes"]]
 
     d = call(rclpy_node, describer, DescribeParameters.Request(names=["alpha", "outcome_topics"])).descriptors
     assert d[0].description and d[0].type == ParameterType.PARAMETER_DOUBLE

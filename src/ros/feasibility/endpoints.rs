@@ -98,7 +98,7 @@ fn images(
     store: &ParamStore,
     maps: &SelectionMaps,
 ) -> anyhow::Result<Vec<Publisher<Image>>> {
-    let prefix = store.string("map_topic_prefix").unwrap_or("/selection_maps");
+    let prefix = store.string("map_topic_prefix").unwrap_or("selection_maps");
     let mut images = Vec::new();
     for m in maps.maps() {
         let name = runtime::ros_name(setup, &format!("{prefix}/{}/{}", m.orientation(), m.approach()))?;

@@ -169,17 +169,19 @@ pub fn specs() -> Vec<ParamSpec> {
         ),
         read_only(
             "outcome_topics",
-            ParameterValue::StringArray(vec!["/grasp_outcomes".into()]),
-            "Grasp-outcome topics to learn from (darling_grasp_msgs/msg/GraspOutcome), e.g. one per robot",
+            ParameterValue::StringArray(vec!["grasp_outcomes".into()]),
+            "Grasp-outcome topics to learn from (darling_grasp_msgs/msg/GraspOutcome), e.g. one per robot; \
+             relative names resolve in the node's namespace",
         ),
         read_only(
             "feasibility_service",
-            ParameterValue::String("/grasp_feasibility".into()),
-            "Name of the feasibility service (darling_grasp_msgs/srv/GraspFeasibility)",
+            ParameterValue::String("grasp_feasibility".into()),
+            "Name of the feasibility service (darling_grasp_msgs/srv/GraspFeasibility), relative to the node's namespace \
+             unless it starts with /",
         ),
         read_only(
             "map_topic_prefix",
-            ParameterValue::String("/selection_maps".into()),
+            ParameterValue::String("selection_maps".into()),
             "Selection-map images are published on <prefix>/<orientation>/<approach> (sensor_msgs/msg/Image)",
         ),
         read_only(
