@@ -6,6 +6,7 @@
 
 pub mod args;
 pub mod background;
+pub mod clock;
 pub mod feasibility;
 pub mod gripper_sim;
 pub mod msgs;

@@ -9,7 +9,7 @@ use std::{cell::RefCell, rc::Rc};
 
 use futures::StreamExt;
 use ros2_client::{
-    Context, Message, Name, Node, ParameterValue, Server, ServiceMapping, ServiceTypeName,
+    Message, Name, Node, ParameterValue, Server, ServiceMapping, ServiceTypeName,
     parameters::raw,
     rcl_interfaces::{
         DescribeParametersRequest, DescribeParametersResponse, GetParameterTypesRequest,
@@ -33,7 +33,8 @@ pub struct ParamServer {
     set_atomically: Server<SetParametersRequest, SetParametersAtomicallyResponse>,
     list: Server<ListParametersRequest, ListParametersResponse>,
     describe: Server<DescribeParametersRequest, DescribeParametersResponse>,
-    events: ros2_client::Publisher<raw::ParameterEvent>,
+    /// The node's own `/parameter_events` writer (one per node, rclcpp's QoS).
+    events: std::sync::Arc<ros2_client::Publisher<raw::ParameterEvent>>,
     node_fqn: String,
 }
 
@@ -56,11 +57,9 @@ where
 
 impl ParamServer {
     /// Creates the services under the node's fully qualified name.
-    pub fn new(node: &mut Node, context: &Context) -> anyhow::Result<Self> {
+    pub fn new(node: &mut Node) -> anyhow::Result<Self> {
         let fqn = node.fully_qualified_name();
-        let events = node
-            .create_publisher(&context.get_parameter_events_topic(), None)
-            .map_err(|e| anyhow::anyhow!("cannot create /parameter_events publisher: {e:?}"))?;
+        let events = node.parameter_events_publisher();
         Ok(Self {
             get: server(node, &fqn, "get_parameters", "GetParameters")?,
             get_types: server(node, &fqn, "get_parameter_types", "GetParameterTypes")?,

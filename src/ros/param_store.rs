@@ -62,12 +62,14 @@ pub struct ParamStore {
 
 impl ParamStore {
     /// A store holding every spec at its default, plus the standard
-    /// `use_sim_time` (read-only false: the nodes use wall-clock time).
+    /// `use_sim_time` (a start-up parameter here: the node subscribes to
+    /// `/clock` only when it starts with it true).
     pub fn new(mut specs: Vec<ParamSpec>) -> Self {
         specs.push(ParamSpec {
             name: "use_sim_time",
-            description: "Use /clock instead of the wall clock (not supported; always false)",
-            constraints: "must stay false",
+            description: "Stamp messages with the time on /clock (rosgraph_msgs/msg/Clock) instead of \
+                          the wall clock; the time is 0 until the first /clock message",
+            constraints: "set at start-up only",
             read_only: true,
             range: Range::None,
             default: ParameterValue::Boolean(false),
@@ -118,6 +120,14 @@ impl ParamStore {
         match self.values.get(name)? {
             ParameterValue::Double(d) => Some(*d),
             ParameterValue::Integer(i) => Some(*i as f64),
+            _ => None,
+        }
+    }
+
+    /// The current value as a bool.
+    pub fn bool(&self, name: &str) -> Option<bool> {
+        match self.values.get(name)? {
+            ParameterValue::Boolean(b) => Some(*b),
             _ => None,
         }
     }

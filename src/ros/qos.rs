@@ -88,3 +88,10 @@ pub fn status() -> QosProfile {
         .durability(Durability::Volatile)
         .history(History::KeepLast { depth: 10 })
 }
+
+/// `/clock`: rclcpp's `ClockQoS` (best effort, volatile, keep last 1): only
+/// the newest time matters, and a best-effort reader matches reliable and
+/// best-effort simulator clocks alike.
+pub fn clock() -> QosProfile {
+    QosProfile::subscription_default()
+}

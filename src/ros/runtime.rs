@@ -33,16 +33,23 @@ pub fn create_context(setup: &NodeSetup) -> anyhow::Result<Context> {
 }
 
 /// Creates the node named by `setup`. Parameter services are served by
-/// [`super::param_server`], so ros2-client's are turned off.
+/// [`super::param_server`], so ros2-client's are turned off. With
+/// `use_sim_time:=true` the process's stamps follow `/clock` from here on
+/// (call inside a `LocalSet`).
 pub fn create_node(context: &Context, setup: &NodeSetup) -> anyhow::Result<Node> {
     let name = NodeName::new(&setup.namespace, &setup.node_name)
         .map_err(|e| anyhow!("bad node name {}: {e:?}", setup.fully_qualified_name()))?;
     let options = NodeOptions::new()
         .enable_rosout(setup.rosout_logs)
         .start_parameter_services(false);
-    context
+    let mut node = context
         .new_node(name, options)
-        .map_err(|e| anyhow!("cannot create node {}: {e:?}", setup.fully_qualified_name()))
+        .map_err(|e| anyhow!("cannot create node {}: {e:?}", setup.fully_qualified_name()))?;
+    // The start-up parameters were checked already, so a given value is a bool.
+    if setup.parameter("use_sim_time") == Some(&ros2_client::ParameterValue::Boolean(true)) {
+        super::clock::follow_sim_time(&mut node)?;
+    }
+    Ok(node)
 }
 
 /// Resolves `name` with the node's namespace and remapping rules and turns it
@@ -77,7 +84,7 @@ impl log::Log for Logger {
         if !self.enabled(record.metadata()) {
             return;
         }
-        let now = super::std_msgs::Time::now();
+        let now = super::std_msgs::Time::wall();
         if self.stderr {
             eprintln!(
                 "[{}] [{}.{:09}] [{}]: {}",

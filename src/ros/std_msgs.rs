@@ -17,8 +17,14 @@ pub struct Time {
 impl Message for Time {}
 
 impl Time {
-    /// The wall-clock time now.
+    /// ROS time now: the wall clock, or `/clock` under `use_sim_time`
+    /// (see [`crate::ros::clock`]).
     pub fn now() -> Self {
+        super::clock::now()
+    }
+
+    /// The wall-clock time now.
+    pub fn wall() -> Self {
         let since_epoch = std::time::SystemTime::now()
             .duration_since(std::time::UNIX_EPOCH)
             .unwrap_or_default();

@@ -319,7 +319,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         images,
     } = Endpoints::create(&mut node, &setup, &store, state.maps())?;
 
-    let param_server = ParamServer::new(&mut node, &context)?;
+    let param_server = ParamServer::new(&mut node)?;
     runtime::spawn_spinner(&mut node)?;
 
     let (jobs_tx, jobs_rx) = mpsc::unbounded_channel();

@@ -177,7 +177,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
         )
         .map_err(|e| anyhow!("cannot create the jam service: {e:?}"))?;
 
-    let param_server = ParamServer::new(&mut node, &context)?;
+    let param_server = ParamServer::new(&mut node)?;
     runtime::spawn_spinner(&mut node)?;
 
     let store = Rc::new(RefCell::new(store));
