@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # The jammed-finger demo over ROS 2: builds both nodes, starts the feasibility
-# node and the simulated gripper with demo_params.yaml, and ends by itself
+# node and the simulated gripper with config/demo.yaml, and ends by itself
 # (or on Ctrl-C) with a summary: trials, final error, where the plots are.
 #
 # Usage: launch_scripts/demo.sh [OUT_DIR] [extra --ros-args for the gripper...]
@@ -13,7 +13,7 @@ set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="$(realpath -m "${1:-$repo/out/ros_demo}")"
 shift $(( $# > 0 ? 1 : 0 ))
-params="$repo/launch_scripts/demo_params.yaml"
+params="$repo/config/demo.yaml"
 
 if [[ -z "${DARLING_DEMO_IN_NETNS:-}" && "$(id -u)" == 0 ]] && command -v unshare >/dev/null; then
   echo "demo: building (release)..." >&2

@@ -22,7 +22,7 @@ use crate::ros::{
     param_server::{ApplyFn, ParamServer},
     param_store::ParamStore,
     qos,
-    resend::{ResendHistory, publish_patiently, watch_new_readers},
+    resend::{MissedTrials, ResendHistory, publish_patiently},
     runtime,
     service_util::ReplyGate,
     std_msgs::{Float64, SetBoolRequest, SetBoolResponse},
@@ -41,6 +41,32 @@ pub fn startup_params(setup: &NodeSetup) -> anyhow::Result<ParamStore> {
     Ok(store)
 }
 
+/// Raised once SIGINT or SIGTERM arrives.
+struct Stop(tokio::sync::watch::Receiver<bool>);
+
+impl Stop {
+    /// Starts watching the signals on the current `LocalSet`.
+    fn watch() -> Self {
+        let (raise, raised) = tokio::sync::watch::channel(false);
+        tokio::task::spawn_local(async move {
+            runtime::shutdown_signal().await;
+            log::info!("stopping");
+            let _ = raise.send(true);
+        });
+        Self(raised)
+    }
+
+    fn is_set(&self) -> bool {
+        *self.0.borrow()
+    }
+
+    /// Resolves once the signal came (at once if it already did).
+    async fn wait(&self) {
+        let mut raised = self.0.clone();
+        let _ = raised.wait_for(|v| *v).await;
+    }
+}
+
 /// One point of the live learning curve.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct ErrorPoint {
@@ -56,6 +82,7 @@ pub struct ErrorPoint {
 async fn measure(
     sim: &RefCell<GripperSim>,
     client: &Client<GraspFeasibilityRequest, GraspFeasibilityResponse>,
+    stop: &Stop,
 ) -> Option<f64> {
     let (queries, combos) = {
         let s = sim.borrow();
@@ -71,6 +98,9 @@ async fn measure(
         };
         let mut answer = None;
         for _ in 0..3 {
+            if stop.is_set() {
+                return None;
+            }
             match tokio::time::timeout(CALL_TIMEOUT, client.async_call_service(req.clone())).await {
                 Ok(Ok(r)) => {
                     answer = Some(r);
@@ -107,7 +137,17 @@ async fn measure(
 
 /// Runs the node until SIGINT/SIGTERM or `max_trials`. Call inside a `LocalSet`.
 pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<ErrorPoint>> {
-    let urdf = PathBuf::from(store.string("urdf_path").unwrap_or_default());
+    // Watched from the start, so SIGINT/SIGTERM stop the node in every state:
+    // waiting for the learner, measuring, re-sending, publishing.
+    let stop = Stop::watch();
+    let urdf = match store.string("urdf_path").unwrap_or_default() {
+        "" => {
+            let exe = std::env::current_exe().map_err(|e| anyhow!("cannot locate the executable: {e}"))?;
+            let ament = std::env::var("AMENT_PREFIX_PATH").ok();
+            params::find_shipped_urdf(&exe, ament.as_deref()).map_err(|e| anyhow!("{e}"))?
+        }
+        path => PathBuf::from(path),
+    };
     let gripper = load_gripper(&urdf)?;
     log::info!(
         "gripper from {}: jaw opening {:.1} mm",
@@ -210,12 +250,18 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
         outcomes.wait_for_subscription(&node).await;
         client.wait_for_service(&node).await;
     };
-    if tokio::time::timeout(timeout, ready).await.is_err() {
-        return Err(anyhow!(
-            "no learner subscribed to {} and served {} within {timeout:?}",
-            outcome_name,
-            service_name
-        ));
+    tokio::select! {
+        () = stop.wait() => {
+            log::info!("stopped while waiting for the feasibility node");
+            return Ok(Vec::new());
+        }
+        r = tokio::time::timeout(timeout, ready) => if r.is_err() {
+            return Err(anyhow!(
+                "no learner subscribed to {} and served {} within {timeout:?}",
+                outcome_name,
+                service_name
+            ));
+        }
     }
     // Discovery is symmetric only after both sides have seen each other; give
     // the learner's reader a moment to match our writer before the first trial.
@@ -224,22 +270,28 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
     let max_trials = u64::try_from(store.borrow().i64("max_trials").unwrap_or(0)).unwrap_or(0);
     let mut curve: Vec<ErrorPoint> = Vec::new();
     let mut jam_requests = jam_server.receive_request_stream();
-    let shutdown = runtime::shutdown_signal();
-    tokio::pin!(shutdown);
     let mut rate = store.borrow().f64("rate_hz").unwrap_or(50.0);
     let mut tick = tokio::time::interval(Duration::from_secs_f64(1.0 / rate));
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
     let mut watch = tokio::time::interval(Duration::from_millis(20));
-    let new_reader = watch_new_readers(&node).ok_or_else(|| anyhow!("the node has no spinner"))?;
-    new_reader.set(false);
+    let mut readers = MissedTrials::default();
+    readers.update(&outcomes.matched_subscriptions(&node), std::time::Instant::now());
     log::info!("publishing trials at {rate} Hz on {outcome_name}");
     loop {
         tokio::select! {
-            () = &mut shutdown => break,
+            () = stop.wait() => break,
             _ = watch.tick() => {
-                if new_reader.replace(false) && !history.is_empty() {
-                    log::info!("a subscriber matched: re-publishing the last {} trials", history.len());
-                    for o in history.all() {
+                let matched = outcomes.matched_subscriptions(&node);
+                if let Some(since) = readers.update(&matched, std::time::Instant::now()) {
+                    let owed = history.since(since);
+                    log::info!(
+                        "a reader of {outcome_name} was lost: re-publishing the {} trials it may have missed",
+                        owed.len()
+                    );
+                    for o in owed {
+                        if stop.is_set() {
+                            break;
+                        }
                         if let Err(e) = publish_patiently(&outcomes, o).await {
                             log::warn!("cannot re-publish a trial: {e}");
                         }
@@ -280,7 +332,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
                     log::warn!("cannot publish trial {trial}: {e}");
                 }
                 if trial.is_multiple_of(eval_every) || trial == max_trials {
-                    match measure(&sim, &client).await {
+                    match measure(&sim, &client, &stop).await {
                         Some(error) => {
                             let jammed = sim.borrow().fingers() == FingerState::Jammed;
                             log::info!("trial {trial}: error {error:.4}{}", if jammed { " (jammed)" } else { "" });

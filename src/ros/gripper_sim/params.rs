@@ -1,5 +1,7 @@
 //! The simulated gripper node's ROS parameters.
 
+use std::path::{Path, PathBuf};
+
 use ros2_client::ParameterValue;
 
 use crate::gripper::selection_maps;
@@ -22,9 +24,39 @@ fn spec(
     }
 }
 
-/// The URDF shipped with the package.
-pub fn default_urdf() -> String {
-    concat!(env!("CARGO_MANIFEST_DIR"), "/urdf/parallel_jaw_gripper.urdf").to_owned()
+/// The shipped URDF's path below a package's share directory or the source tree.
+const URDF_FILE: &str = "urdf/parallel_jaw_gripper.urdf";
+
+/// Where the shipped URDF is, looked up at run time (never a build-time
+/// path, so an installed or copied binary finds it):
+/// 1. `<prefix>/share/darling_grasp/` for the install prefix the executable
+///    is in (`<prefix>/lib/darling_grasp/gripper_sim_node`, as colcon installs it);
+/// 2. the same under each prefix of `AMENT_PREFIX_PATH`;
+/// 3. a source checkout holding the executable (`<repo>/target/<profile>/`).
+pub fn find_shipped_urdf(exe: &Path, ament_prefix_path: Option<&str>) -> Result<PathBuf, String> {
+    let mut tried = Vec::new();
+    let share = |prefix: &Path| prefix.join("share").join("darling_grasp").join(URDF_FILE);
+    let exe_dir = exe.parent().unwrap_or(Path::new("."));
+    if exe_dir.ends_with("lib/darling_grasp")
+        && let Some(prefix) = exe_dir.parent().and_then(Path::parent)
+    {
+        tried.push(share(prefix));
+    }
+    for prefix in ament_prefix_path
+        .unwrap_or("")
+        .split(':')
+        .filter(|p| !p.is_empty())
+    {
+        tried.push(share(Path::new(prefix)));
+    }
+    tried.extend(exe_dir.ancestors().take(4).map(|d| d.join(URDF_FILE)));
+    tried.iter().find(|p| p.is_file()).cloned().ok_or_else(|| {
+        let list: Vec<String> = tried.iter().map(|p| p.display().to_string()).collect();
+        format!(
+            "the shipped URDF was not found (looked in {}); set urdf_path",
+            list.join(", ")
+        )
+    })
 }
 
 /// Every declared parameter.
@@ -137,10 +169,11 @@ pub fn specs() -> Vec<ParamSpec> {
         ),
         spec(
             "urdf_path",
-            Str(default_urdf()),
+            Str(String::new()),
             Range::None,
             true,
-            "URDF of the gripper; the finger joints' limits give the jaw opening",
+            "URDF of the gripper; the finger joints' limits give the jaw opening. Empty: the shipped \
+             share/darling_grasp/urdf/parallel_jaw_gripper.urdf of the install prefix the node runs from",
         ),
         spec(
             "outcome_topic",
@@ -181,4 +214,26 @@ pub fn specs() -> Vec<ParamSpec> {
             "How long to wait for the feasibility node before giving up, in seconds",
         ),
     ]
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn the_shipped_urdf_is_found_from_an_install_prefix_and_from_the_source_tree() {
+        let prefix = tempfile::tempdir().expect("tempdir");
+        let exe = prefix.path().join("lib/darling_grasp/gripper_sim_node");
+        assert!(find_shipped_urdf(&exe, None).unwrap_err().contains("not found"));
+        let urdf = prefix.path().join("share/darling_grasp").join(URDF_FILE);
+        std::fs::create_dir_all(urdf.parent().unwrap()).unwrap();
+        std::fs::write(&urdf, "<robot/>").unwrap();
+        assert_eq!(find_shipped_urdf(&exe, None).unwrap(), urdf);
+        let elsewhere = Path::new("/nonexistent/bin/gripper_sim_node");
+        let ament = format!("/nonexistent:{}", prefix.path().display());
+        assert_eq!(find_shipped_urdf(elsewhere, Some(&ament)).unwrap(), urdf);
+        let repo = Path::new(env!("CARGO_MANIFEST_DIR"));
+        let built = repo.join("target/debug/gripper_sim_node");
+        assert_eq!(find_shipped_urdf(&built, None).unwrap(), repo.join(URDF_FILE));
+    }
 }

@@ -1,11 +1,8 @@
 # Parameters of the jammed-finger demo (the paper's experiment of section 3.1),
-# in the standard ROS 2 layout. Used by demo.sh and darling_grasp.launch.py.
-/**:
-  ros__parameters:
-    # Both nodes use the same service name (relative: it follows the namespace).
-    feasibility_service: grasp_feasibility
-
-feasibility_node:
+# in the standard ROS 2 layout. The keys match the nodes in any namespace
+# (/**/name), so the demo runs unchanged under namespace:=/cell_1.
+# Used by launch/demo.launch.py and launch_scripts/demo.sh.
+/**/feasibility_node:
   ros__parameters:
     # Learning and forgetting: the paper's values (fig. 11).
     alpha: 0.5
@@ -17,10 +14,14 @@ feasibility_node:
     rebuild_every: 100
     bin_size: 10
     max_depth: 6
+    # Relative names: they follow the namespace.
     outcome_topics: [grasp_outcomes]
+    feasibility_service: grasp_feasibility
 
-gripper_sim:
+/**/gripper_sim:
   ros__parameters:
+    feasibility_service: grasp_feasibility
+    outcome_topic: grasp_outcomes
     # z-up objects approached along z, as in the paper's fig. 9 to 12.
     combinations: [z_up/z]
     rate_hz: 200.0
