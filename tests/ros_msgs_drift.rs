@@ -179,6 +179,7 @@ fn grasp_feasibility_status_constants_match_srv() {
             GraspFeasibilityResponse::STATUS_UNKNOWN_APPROACH,
         ),
         ("STATUS_UNAVAILABLE", GraspFeasibilityResponse::STATUS_UNAVAILABLE),
+        ("STATUS_UNKNOWN_MODE", GraspFeasibilityResponse::STATUS_UNKNOWN_MODE),
     ];
     let file: Vec<(String, u8)> = idl[1]
         .constants
@@ -190,7 +191,14 @@ fn grasp_feasibility_status_constants_match_srv() {
         .collect();
     let rust: Vec<(String, u8)> = rust.iter().map(|(n, v)| ((*n).to_owned(), *v)).collect();
     assert_eq!(file, rust);
-    assert!(idl[0].constants.is_empty());
+    let modes: Vec<(String, String, String)> = [
+        ("MODE_EXPLOIT", GraspFeasibilityRequest::MODE_EXPLOIT),
+        ("MODE_LEARN", GraspFeasibilityRequest::MODE_LEARN),
+    ]
+    .iter()
+    .map(|(n, v)| ("uint8".to_owned(), (*n).to_owned(), v.to_string()))
+    .collect();
+    assert_eq!(idl[0].constants, modes);
 }
 
 #[test]

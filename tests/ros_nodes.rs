@@ -198,6 +198,7 @@ async fn ask(
         object_extents: extents.to_vec(),
         orientation: orientation.into(),
         approach: approach.into(),
+        mode: GraspFeasibilityRequest::MODE_EXPLOIT,
     };
     for _ in 0..5 {
         if let Ok(Ok(r)) =

@@ -67,8 +67,17 @@ pub struct GraspFeasibilityRequest {
     pub orientation: String,
     /// Approach to evaluate; empty means all.
     pub approach: String,
+    /// One of the `MODE_*` constants: what `try_index` answers.
+    pub mode: u8,
 }
 impl Message for GraspFeasibilityRequest {}
+
+impl GraspFeasibilityRequest {
+    /// Try the best-ranked candidate.
+    pub const MODE_EXPLOIT: u8 = 0;
+    /// Try the candidate interval estimation chooses.
+    pub const MODE_LEARN: u8 = 1;
+}
 
 /// `darling_grasp_msgs/srv/GraspFeasibility` response.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -79,6 +88,9 @@ pub struct GraspFeasibilityResponse {
     pub message: String,
     /// Evaluated combinations, best first.
     pub candidates: Vec<GraspCandidate>,
+    /// Index in `candidates` of the one to try under the requested mode; -1
+    /// exactly when `candidates` is empty.
+    pub try_index: i32,
 }
 impl Message for GraspFeasibilityResponse {}
 
@@ -93,6 +105,8 @@ impl GraspFeasibilityResponse {
     pub const STATUS_UNKNOWN_APPROACH: u8 = 3;
     /// The node cannot answer right now.
     pub const STATUS_UNAVAILABLE: u8 = 4;
+    /// `mode` is not known.
+    pub const STATUS_UNKNOWN_MODE: u8 = 5;
 
     /// An error response with no candidates.
     pub fn error(status: u8, message: impl Into<String>) -> Self {
@@ -100,6 +114,7 @@ impl GraspFeasibilityResponse {
             status,
             message: message.into(),
             candidates: Vec::new(),
+            try_index: -1,
         }
     }
 

@@ -53,6 +53,7 @@ fn request() -> impl Strategy<Value = GraspFeasibilityRequest> {
             object_extents,
             orientation,
             approach,
+            mode: GraspFeasibilityRequest::MODE_EXPLOIT,
         },
     )
 }

@@ -6,7 +6,9 @@ use std::collections::{BTreeMap, HashMap};
 use std::num::NonZeroUsize;
 use std::time::Instant;
 
-use crate::core::{DarlingTree, LearnerValidParams, Prediction, SelectionMaps, TrainingSet};
+use crate::core::{
+    Candidate, DarlingTree, LearnerValidParams, Prediction, SelectionMaps, TrainingSet, choose_to_learn,
+};
 mod durable;
 mod rejection;
 mod trial_ids;
@@ -331,10 +333,25 @@ impl FeasibilityState {
                 ),
             );
         }
+        let Some(mode) = Mode::from_request(req.mode) else {
+            return R::error(
+                R::STATUS_UNKNOWN_MODE,
+                format!(
+                    "unknown mode {}, expected {} (exploit) or {} (learn)",
+                    req.mode,
+                    GraspFeasibilityRequest::MODE_EXPLOIT,
+                    GraspFeasibilityRequest::MODE_LEARN
+                ),
+            );
+        };
         match self.maps.rank(&extents, orientation, approach) {
             Ok(ranked) => R {
                 status: R::STATUS_OK,
                 message: String::new(),
+                try_index: mode
+                    .choose(&ranked)
+                    .and_then(|i| i32::try_from(i).ok())
+                    .unwrap_or(-1),
                 candidates: ranked
                     .iter()
                     .map(|c| candidate(c.orientation, c.approach, &c.prediction))
@@ -384,6 +401,33 @@ pub struct MapReport {
     pub last_build_s: f64,
     /// Whether a build is running.
     pub building: bool,
+}
+
+/// What a caller asks the service to pick for it (the request's `mode`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Mode {
+    /// The best-ranked candidate.
+    Exploit,
+    /// Interval estimation ([`choose_to_learn`]).
+    Learn,
+}
+
+impl Mode {
+    fn from_request(mode: u8) -> Option<Self> {
+        match mode {
+            GraspFeasibilityRequest::MODE_EXPLOIT => Some(Self::Exploit),
+            GraspFeasibilityRequest::MODE_LEARN => Some(Self::Learn),
+            _ => None,
+        }
+    }
+
+    /// Index in `ranked` (best first) of the candidate to try.
+    fn choose(self, ranked: &[Candidate<'_>]) -> Option<usize> {
+        match self {
+            Self::Exploit => (!ranked.is_empty()).then_some(0),
+            Self::Learn => choose_to_learn(ranked),
+        }
+    }
 }
 
 /// A core prediction as a service candidate.
@@ -616,8 +660,10 @@ mod tests {
             object_extents: vec![0.01, 0.02, 0.03],
             orientation: "z_up".into(),
             approach: String::new(),
+            mode: GraspFeasibilityRequest::MODE_EXPLOIT,
         });
         assert_eq!(r.candidates.len(), 3);
+        assert_eq!(r.try_index, 0, "exploit: the best-ranked");
         for (req, status) in [
             (
                 GraspFeasibilityRequest {
@@ -642,12 +688,20 @@ mod tests {
                 },
                 GraspFeasibilityResponse::STATUS_UNKNOWN_APPROACH,
             ),
+            (
+                GraspFeasibilityRequest {
+                    object_extents: vec![0.01, 0.02, 0.03],
+                    mode: 7,
+                    ..Default::default()
+                },
+                GraspFeasibilityResponse::STATUS_UNKNOWN_MODE,
+            ),
         ] {
             let r = s.query(&req);
             assert_eq!(r.status, status, "{}", r.message);
-            assert!(!r.message.is_empty() && r.candidates.is_empty());
+            assert!(!r.message.is_empty() && r.candidates.is_empty() && r.try_index == -1);
         }
-        assert_eq!((s.counters.queries_ok, s.counters.queries_bad), (2, 3));
+        assert_eq!((s.counters.queries_ok, s.counters.queries_bad), (2, 4));
     }
 
     #[test]
@@ -668,11 +722,26 @@ mod tests {
                 object_extents: vec![w, 0.075, 0.078],
                 orientation: "z_up".into(),
                 approach: "z".into(),
+                mode: GraspFeasibilityRequest::MODE_EXPLOIT,
             })
             .candidates[0]
                 .feasible
         };
         assert!(ask(&mut s, 0.015));
         assert!(!ask(&mut s, 0.065));
+        // A wide object: z_up/z is known to fail, the other eight are untried.
+        let advice = |s: &mut FeasibilityState, mode| {
+            let r = s.query(&GraspFeasibilityRequest {
+                object_extents: vec![0.065, 0.075, 0.078],
+                mode,
+                ..Default::default()
+            });
+            let c = &r.candidates[usize::try_from(r.try_index).expect("an index")];
+            (c.orientation.clone(), c.approach.clone(), c.p_upper.is_nan())
+        };
+        let exploit = advice(&mut s, GraspFeasibilityRequest::MODE_EXPLOIT);
+        assert_eq!(exploit, ("z_up".into(), "z".into(), false), "the best-ranked has evidence");
+        let learn = advice(&mut s, GraspFeasibilityRequest::MODE_LEARN);
+        assert!(learn.2, "learn tries a combination without evidence: {learn:?}");
     }
 }

@@ -95,6 +95,7 @@ async fn measure(
             object_extents: object.description().to_vec(),
             orientation: single.map_or(String::new(), |(o, _)| o.name().to_owned()),
             approach: single.map_or(String::new(), |(_, a)| a.name().to_owned()),
+            mode: GraspFeasibilityRequest::MODE_EXPLOIT,
         };
         let mut answer = None;
         for _ in 0..3 {
