@@ -179,7 +179,10 @@ fn grasp_feasibility_status_constants_match_srv() {
             GraspFeasibilityResponse::STATUS_UNKNOWN_APPROACH,
         ),
         ("STATUS_UNAVAILABLE", GraspFeasibilityResponse::STATUS_UNAVAILABLE),
-        ("STATUS_UNKNOWN_MODE", GraspFeasibilityResponse::STATUS_UNKNOWN_MODE),
+        (
+            "STATUS_UNKNOWN_MODE",
+            GraspFeasibilityResponse::STATUS_UNKNOWN_MODE,
+        ),
     ];
     let file: Vec<(String, u8)> = idl[1]
         .constants

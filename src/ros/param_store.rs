@@ -172,26 +172,53 @@ impl ParamStore {
                 "parameter '{name}' is read-only; set it at start-up with -p or --params-file"
             ));
         }
-        // rclcpp accepts an integer for a double parameter; so do we.
-        let value = match (&spec.default, value) {
-            (ParameterValue::Double(_), ParameterValue::Integer(i)) => ParameterValue::Double(*i as f64),
-            _ => value.clone(),
-        };
+        // As rclcpp: a parameter keeps its declared type; an integer for a
+        // double is refused (write 1.0, not 1).
         if value.to_parameter_type() != spec.default.to_parameter_type() {
             return Err(format!(
-                "parameter '{name}' is {}, not {}",
+                "parameter '{name}' is {}; {} ({}) is refused",
                 type_name(spec.default.to_parameter_type()),
-                type_name(value.to_parameter_type())
+                type_name(value.to_parameter_type()),
+                display_value(value)
             ));
         }
-        match (spec.range, &value) {
-            (Range::Integer { from, to }, ParameterValue::Integer(i)) if *i < from || *i > to => {
-                Err(format!("parameter '{name}' must be in [{from}, {to}], got {i}"))
-            }
-            (Range::Double { from, to }, ParameterValue::Double(d)) if !(*d >= from && *d <= to) => {
-                Err(format!("parameter '{name}' must be in [{from}, {to}], got {d}"))
-            }
-            _ => Ok(value),
+        let out_of_range = match (spec.range, value) {
+            (Range::Integer { from, to }, ParameterValue::Integer(i)) => *i < from || *i > to,
+            (Range::Double { from, to }, ParameterValue::Double(d)) => !(*d >= from && *d <= to),
+            _ => false,
+        };
+        if out_of_range {
+            return Err(format!(
+                "parameter '{name}' = {} is outside {}",
+                display_value(value),
+                self.declared_range(name)
+            ));
+        }
+        Ok(value.clone())
+    }
+
+    /// How `name`'s declaration bounds it, as `ros2 param describe` shows
+    /// it: the declared range and the constraints the range cannot express,
+    /// e.g. "its declared range [0, 1] (constraints: (0, 1])". Empty for an
+    /// undeclared name.
+    pub fn declared_range(&self, name: &str) -> String {
+        let Some(spec) = self.spec(name) else {
+            return String::new();
+        };
+        let range = match spec.range {
+            Range::None => String::new(),
+            Range::Integer { from, to } => format!("its declared range [{from}, {to}]"),
+            Range::Double { from, to } => format!(
+                "its declared range [{}, {}]",
+                display_value(&ParameterValue::Double(from)),
+                display_value(&ParameterValue::Double(to))
+            ),
+        };
+        match (range.is_empty(), spec.constraints.is_empty()) {
+            (false, false) => format!("{range} (constraints: {})", spec.constraints),
+            (false, true) => range,
+            (true, false) => format!("its constraints: {}", spec.constraints),
+            (true, true) => String::new(),
         }
     }
 
@@ -277,6 +304,33 @@ impl ParamStore {
     }
 }
 
+/// A parameter value as a user writes it (`0.02`, `500.0`, `paper`,
+/// `[z_up/z, x_up/x]`), for log lines and messages.
+pub fn display_value(v: &ParameterValue) -> String {
+    fn double(d: f64) -> String {
+        if d.is_finite() && d.fract() == 0.0 && d.abs() < 1e15 {
+            format!("{d:.1}")
+        } else {
+            format!("{d}")
+        }
+    }
+    fn list<T>(items: &[T], f: impl Fn(&T) -> String) -> String {
+        format!("[{}]", items.iter().map(f).collect::<Vec<_>>().join(", "))
+    }
+    match v {
+        ParameterValue::NotSet => "not set".to_owned(),
+        ParameterValue::Boolean(b) => b.to_string(),
+        ParameterValue::Integer(i) => i.to_string(),
+        ParameterValue::Double(d) => double(*d),
+        ParameterValue::String(s) => s.clone(),
+        ParameterValue::ByteArray(b) => list(b, |x| x.to_string()),
+        ParameterValue::BooleanArray(b) => list(b, |x| x.to_string()),
+        ParameterValue::IntegerArray(a) => list(a, |x| x.to_string()),
+        ParameterValue::DoubleArray(a) => list(a, |x| double(*x)),
+        ParameterValue::StringArray(a) => list(a, Clone::clone),
+    }
+}
+
 fn type_name(t: ParameterType) -> &'static str {
     match t {
         ParameterType::NotSet => "not set",
@@ -320,14 +374,14 @@ mod tests {
     #[test]
     fn checks_type_range_and_read_only() {
         let s = store();
-        assert_eq!(
-            s.check("alpha", &ParameterValue::Integer(1), false),
-            Ok(ParameterValue::Double(1.0))
-        );
+        let integer = s.check("alpha", &ParameterValue::Integer(1), false).unwrap_err();
         assert!(
-            s.check("alpha", &ParameterValue::Double(1.5), false)
-                .unwrap_err()
-                .contains("[0, 1]")
+            integer.contains("is a double; an integer (1) is refused"),
+            "{integer}"
+        );
+        assert_eq!(
+            s.check("alpha", &ParameterValue::Double(1.5), false).unwrap_err(),
+            "parameter 'alpha' = 1.5 is outside its declared range [0.0, 1.0]"
         );
         assert!(
             s.check("alpha", &ParameterValue::Double(f64::NAN), false)
@@ -342,6 +396,15 @@ mod tests {
         assert!(s.check("topics", &v, false).unwrap_err().contains("read-only"));
         assert!(s.check("topics", &v, true).is_ok());
         assert!(s.check("nope", &v, true).unwrap_err().contains("not declared"));
+    }
+
+    #[test]
+    fn values_read_as_written() {
+        assert_eq!(display_value(&ParameterValue::Double(0.02)), "0.02");
+        assert_eq!(display_value(&ParameterValue::Double(500.0)), "500.0");
+        assert_eq!(display_value(&ParameterValue::String("paper".into())), "paper");
+        let combos = ParameterValue::StringArray(vec!["z_up/z".into(), "x_up/x".into()]);
+        assert_eq!(display_value(&combos), "[z_up/z, x_up/x]");
     }
 
     #[test]

@@ -196,11 +196,11 @@ pub fn ros_args_help(node: &str, params: &[super::param_store::ParamSpec]) -> St
     );
     for p in params {
         s.push_str(&format!(
-            "  {:<22} {}{} (default {:?})\n",
+            "  {:<22} {}{} (default {})\n",
             p.name,
             p.description,
             if p.read_only { " [start-up only]" } else { "" },
-            p.default
+            super::param_store::display_value(&p.default)
         ));
     }
     s

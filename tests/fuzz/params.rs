@@ -125,10 +125,8 @@ fn allowed(spec: &ParamSpec, value: &ParameterValue, startup: bool) -> bool {
     if spec.read_only && !startup {
         return false;
     }
-    let value = match (&spec.default, value) {
-        (ParameterValue::Double(_), ParameterValue::Integer(i)) => ParameterValue::Double(*i as f64),
-        _ => value.clone(),
-    };
+    // As rclcpp: the declared type only (an integer for a double is refused).
+    let value = value.clone();
     if std::mem::discriminant(&value) != std::mem::discriminant(&spec.default) {
         return false;
     }

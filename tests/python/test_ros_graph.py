@@ -213,7 +213,8 @@ def test_parameters_list_get_set_and_refuse(learner, rclpy_node):
     assert _value(call(rclpy_node, getter, GetParameters.Request(names=["alpha"])).values[0]) == 0.3
     refusals = [
         ("p_max", ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=0.9), "p_max"),
-        ("alpha", ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.5), "[0, 1]"),
+        ("alpha", ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.5), "declared range [0.0, 1.0]"),
+        ("tau", ParameterValue(type=ParameterType.PARAMETER_INTEGER, integer_value=1), "is a double; an integer (1) is refused"),
         ("rebuild_every", ParameterValue(type=ParameterType.PARAMETER_STRING, string_value="often"), "integer"),
         ("outcome_topics", ParameterValue(type=ParameterType.PARAMETER_STRING_ARRAY, string_array_value=["/x"]), "read-only"),
         ("no_such_parameter", ParameterValue(type=ParameterType.PARAMETER_DOUBLE, double_value=1.0), "not declared"),

@@ -173,7 +173,7 @@ impl Shared {
                 "parameters changed ({}); relabelling every map in the background once journaled",
                 checked
                     .iter()
-                    .map(|(n, v)| format!("{n}={v:?}"))
+                    .map(|(n, v)| format!("{n}={}", crate::ros::param_store::display_value(v)))
                     .collect::<Vec<_>>()
                     .join(", "),
             );

@@ -6,7 +6,7 @@ use ros2_client::ParameterValue;
 use super::state::DEFAULT_MAX_SOURCES;
 use crate::core::params::{COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
 use crate::core::{LearnerParams, LearnerValidParams, Variant};
-use crate::ros::param_store::{ParamSpec, ParamStore, Range};
+use crate::ros::param_store::{ParamSpec, ParamStore, Range, display_value};
 
 /// The node's learning rules unless `variant` is set: the improved variant
 /// meets every target of the drift-stream benchmark (README, "Beyond the
@@ -336,7 +336,15 @@ pub fn learner_params(
         .variant(variant)
         .tau_contradicted(get_f("tau_contradicted"))
         .check()
-        .map_err(|e| e.to_string())
+        .map_err(|e| {
+            // The core's reason, then how each changed parameter is declared,
+            // so the refusal and `ros2 param describe` say the same.
+            let declared: Vec<String> = changes
+                .iter()
+                .map(|(n, v)| format!("'{n}' = {}: {}", display_value(v), store.declared_range(n)))
+                .collect();
+            format!("{e} ({})", declared.join("; "))
+        })
 }
 
 #[cfg(test)]
@@ -359,8 +367,18 @@ mod tests {
         );
         assert_eq!(
             with("tau_contradicted", ParameterValue::Double(0.0)).unwrap_err(),
-            "tau_contradicted must be in (0, 1], got 0"
+            "tau_contradicted must be in (0, 1], got 0 ('tau_contradicted' = 0.0: its declared range \
+             [0.0, 1.0] (constraints: (0, 1]))"
         );
+        // Out of the declared range: the store refuses it, quoting that range.
+        let store = ParamStore::new(specs());
+        assert_eq!(
+            store
+                .check("beta", &ParameterValue::Double(2.0), false)
+                .unwrap_err(),
+            "parameter 'beta' = 2.0 is outside its declared range [0.0, 1.0] (constraints: (0, 1])"
+        );
+        assert!(store.check("tau", &ParameterValue::Integer(1), false).is_err());
     }
 
     #[test]

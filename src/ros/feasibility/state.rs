@@ -740,7 +740,11 @@ mod tests {
             (c.orientation.clone(), c.approach.clone(), c.p_upper.is_nan())
         };
         let exploit = advice(&mut s, GraspFeasibilityRequest::MODE_EXPLOIT);
-        assert_eq!(exploit, ("z_up".into(), "z".into(), false), "the best-ranked has evidence");
+        assert_eq!(
+            exploit,
+            ("z_up".into(), "z".into(), false),
+            "the best-ranked has evidence"
+        );
         let learn = advice(&mut s, GraspFeasibilityRequest::MODE_LEARN);
         assert!(learn.2, "learn tries a combination without evidence: {learn:?}");
     }

@@ -237,7 +237,10 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
                 {
                     sim.borrow_mut().set_p_flip(p).map_err(|e| e.to_string())?;
                 }
-                log::info!("parameter {name} set to {value:?}");
+                log::info!(
+                    "parameter {name} set to {}",
+                    crate::ros::param_store::display_value(&value)
+                );
                 store.borrow_mut().store(&name, value);
             }
             Ok(())
