@@ -16,6 +16,7 @@ if [[ -z "${DARLING_TEST_IN_NETNS:-}" ]]; then
   [[ "$(id -u)" == 0 ]] || { echo "test: must run as root (unshare -n needs it)" >&2; exit 1; }
   scripts/ros_ci_deps.sh
   scripts/ros_env.sh
+  ROS_WHEELS=jazzy scripts/ros_env.sh
   echo "test: cargo fmt --check" >&2
   cargo fmt --check
   echo "test: cargo clippy" >&2
@@ -26,6 +27,10 @@ if [[ -z "${DARLING_TEST_IN_NETNS:-}" ]]; then
   cargo build --bins
   # The fault tests stream 2,000 outcomes/s into the optimised node.
   cargo build --release --bin feasibility_node
+  echo "test: colcon build of the ROS package, install tree and launch files" >&2
+  colcon_ws="$(mktemp -d)"
+  export DARLING_COLCON_WS="$colcon_ws"
+  scripts/colcon_check.sh build "$colcon_ws"
   cargo test --all-features --no-run
   export DARLING_TEST_IN_NETNS=1
   exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && exec "$0"' "${BASH_SOURCE[0]}"
@@ -38,6 +43,12 @@ export XDG_DATA_HOME
 trap 'rm -rf "$XDG_DATA_HOME"' EXIT
 echo "test: Rust tests" >&2
 cargo test --offline --all-features -- --test-threads 2
-echo "test: rclpy suite" >&2
+echo "test: the installed nodes" >&2
+scripts/colcon_check.sh run "$DARLING_COLCON_WS"
 cd tests/python
-DARLING_BIN_DIR="$repo/target/debug" "$repo/.venv/bin/python" -m pytest -q -p no:cacheprovider .
+for distro in kilted jazzy; do
+  echo "test: rclpy suite, $distro wheels" >&2
+  venv="$repo/.venv"
+  [[ $distro == jazzy ]] && venv="$repo/.venv-jazzy"
+  DARLING_BIN_DIR="$repo/target/debug" ROS_DISTRO="$distro" "$venv/bin/python" -m pytest -q -p no:cacheprovider .
+done
