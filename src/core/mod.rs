@@ -9,6 +9,7 @@ pub mod darling;
 pub mod error;
 pub mod exemplar;
 pub mod exploration;
+pub mod fleet;
 pub mod forgetting;
 pub mod interval;
 pub mod learner;
