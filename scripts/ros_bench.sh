@@ -2,15 +2,45 @@
 # Service latency (Rust node vs an rclpy server, alternating) and outcome
 # ingest rate, over loopback in a private network namespace, release build.
 # Usage: scripts/ros_bench.sh   (BENCH_CALLS, BENCH_OUTCOMES override the sizes)
+#        scripts/ros_bench.sh jam [RUNS, default 3]
+#   The live cost of a jam: gripper_sim_node (1200 trials at 1000/s, the
+#   finger jams after 500, error on 100 objects every 100 trials) against the
+#   node with each variant, alternating; prints the error before the jam, its
+#   peak 100-200 trials after, the error at the end, and improved / paper.
 set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
 if [[ -z "${DARLING_ROS_BENCH_IN_NETNS:-}" ]]; then
   [[ "$(id -u)" == 0 ]] || { echo "ros_bench: must run as root (unshare -n)" >&2; exit 1; }
   scripts/ros_env.sh
-  cargo build --release --bin feasibility_node
+  cargo build --release --bin feasibility_node --bin gripper_sim_node
   export DARLING_ROS_BENCH_IN_NETNS=1
-  exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && exec "$0"' "${BASH_SOURCE[0]}"
+  exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && exec "$0" "$@"' "${BASH_SOURCE[0]}" "$@"
+fi
+if [[ "${1:-}" == jam ]]; then
+  export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST
+  # One run: prints "before peak end" of the error curve.
+  jam_run() {
+    local variant=$1 domain=$2 dir
+    dir="$(mktemp -d)"
+    ROS_DOMAIN_ID=$domain XDG_DATA_HOME="$dir" target/release/feasibility_node \
+      --ros-args --log-level warn -p persist:=false -p "variant:=$variant" &
+    local node=$!
+    ROS_DOMAIN_ID=$domain target/release/gripper_sim_node --ros-args --log-level warn \
+      -p max_trials:=1200 -p jam_after_trials:=500 -p rate_hz:=1000.0 -p eval_every:=100 \
+      -p eval_objects:=100 -p 'combinations:=[z_up/z]' -p "plot_dir:=$dir" >/dev/null
+    kill -INT $node; wait $node
+    awk -F, '$1==500{b=$2} $1==600||$1==700{if($2>p)p=$2} $1==1200{e=$2} END{print b, p, e}' "$dir/error_curve.csv"
+    rm -rf "$dir"
+  }
+  printf '%-4s %-9s %8s %8s %8s\n' run variant before peak end
+  for run in $(seq "${2:-3}"); do
+    read -r pb pp pe < <(jam_run paper 89)
+    read -r ib ip ie < <(jam_run improved 89)
+    printf '%-4s %-9s %8s %8s %8s\n' "$run" paper "$pb" "$pp" "$pe" "$run" improved "$ib" "$ip" "$ie"
+    awk -v p="$pp" -v i="$ip" 'BEGIN{printf "     peak improved / paper: %.2f\n", (p > 0 ? i / p : 0)}'
+  done
+  exit 0
 fi
 export ROS_DOMAIN_ID=88 ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrtps_cpp
 target/release/feasibility_node --ros-args --log-level warn &

@@ -22,6 +22,7 @@ if [[ -z "${DARLING_TEST_IN_NETNS:-}" ]]; then
   cargo clippy --all-targets --all-features -- -D warnings
   echo "test: cargo doc (broken doc links are errors)" >&2
   RUSTDOCFLAGS="-D warnings" cargo doc --no-deps --all-features
+  scripts/core_build.sh
   echo "test: building tests and binaries" >&2
   cargo build --bins
   # The fault tests stream 2,000 outcomes/s into the optimised node.

@@ -7,13 +7,16 @@
 //!
 //! Each test runs in private network and mount namespaces (it re-runs itself
 //! under `unshare -n -m`, needs root), so DDS stays on loopback and the
-//! small tmpfs mounts never reach the host.
+//! small tmpfs mounts never reach the host. Without root each says it skips
+//! and passes; under `scripts/test.sh` none is skipped. The streaming tests
+//! build the optimised node themselves (`cargo build --release`).
 
 use std::cell::Cell;
 use std::fs::File;
 use std::path::{Path, PathBuf};
 use std::process::{Child, Command, Stdio};
 use std::rc::Rc;
+use std::sync::OnceLock;
 use std::time::{Duration, Instant};
 
 use darling_grasp::core::LearnerParams;
@@ -36,15 +39,43 @@ const LEARNER: &str = env!("CARGO_BIN_EXE_feasibility_node");
 
 /// The optimised node for the streaming tests: the debug build learns only a
 /// few hundred outcomes a second, far below the 2,000/s these tests stream.
+/// `DARLING_RELEASE_NODE` names one; otherwise it is built here, once per
+/// process, with the Cargo that runs the tests (a no-op when up to date).
 fn release_learner() -> String {
-    let path = std::env::var("DARLING_RELEASE_NODE").unwrap_or_else(|_| {
-        concat!(env!("CARGO_MANIFEST_DIR"), "/target/release/feasibility_node").to_owned()
-    });
+    static BUILT: OnceLock<String> = OnceLock::new();
+    BUILT
+        .get_or_init(|| std::env::var("DARLING_RELEASE_NODE").unwrap_or_else(|_| build_release_learner()))
+        .clone()
+}
+
+fn build_release_learner() -> String {
+    let out = Command::new(env!("CARGO"))
+        .current_dir(env!("CARGO_MANIFEST_DIR"))
+        .args([
+            "build",
+            "--release",
+            "--offline",
+            "--bin",
+            "feasibility_node",
+            "--message-format=json",
+        ])
+        .stderr(Stdio::inherit())
+        .output()
+        .expect("cannot run cargo to build the optimised feasibility_node");
     assert!(
-        Path::new(&path).is_file(),
-        "{path} is missing: build it with `cargo build --release --bin feasibility_node` \
-         (scripts/test.sh does), or set DARLING_RELEASE_NODE"
+        out.status.success(),
+        "`cargo build --release --bin feasibility_node` failed ({})",
+        out.status
     );
+    // The artifact line of the binary names its path.
+    let json = String::from_utf8_lossy(&out.stdout);
+    let path = json
+        .lines()
+        .filter(|l| l.contains(r#""name":"feasibility_node""#))
+        .find_map(|l| l.split(r#""executable":""#).nth(1)?.split('"').next())
+        .unwrap_or_else(|| panic!("cargo reported no feasibility_node executable:\n{json}"))
+        .to_owned();
+    assert!(Path::new(&path).is_file(), "{path} is missing after the build");
     path
 }
 const DARLING: &str = env!("CARGO_BIN_EXE_darling");
@@ -53,10 +84,14 @@ const ISOLATED: &str = "DARLING_DURABILITY_ISOLATED";
 const RATE: u64 = 2000;
 
 /// Re-runs `test` under `unshare -n -m` (loopback only, private mounts)
-/// unless already there; returns whether to run the body here.
+/// unless already there; returns whether to run the body here (false also
+/// when it skips, without root).
 fn isolated(test: &str) -> bool {
     if std::env::var_os(ISOLATED).is_some() {
         return true;
+    }
+    if !common::netns::can_unshare(test, &["-n", "-m"]) {
+        return false;
     }
     let exe = std::env::current_exe().expect("test executable");
     let out = Command::new("unshare")

@@ -1,4 +1,7 @@
-//! What the ROS integration tests share: the test side's own ros2-client node.
+//! What the ROS integration tests share: the test side's own ros2-client
+//! node, and whether the private namespaces they need are available.
+
+pub mod netns;
 
 use std::net::{IpAddr, Ipv4Addr};
 
