@@ -1,16 +1,19 @@
-//! End-to-end rate of `darling replay` on the paper's gripper stream, with
-//! the naive store and tree as a baseline measured in the same run.
+//! End-to-end rate of `darling replay` on the paper's gripper stream, for
+//! both variants, with a baseline measured in the same run.
 //!
-//! Writes 2,000,000 trials (z-up / z-approach, attributes a_x, a_y, the
-//! finger jammed halfway, as in §3.1 but five hundred times longer) and 1000
-//! query objects as S.csv and Q.csv in a temporary directory, then:
+//! Writes 1,000,000 trials (z-up / z-approach, attributes a_x, a_y, the
+//! finger jammed halfway, as in §3.1 but much longer) and 1000 query objects
+//! as S.csv and Q.csv in a temporary directory, then:
 //!
-//! 1. runs the `darling` binary itself, `darling replay --every 100000`
-//!    (20 rounds of 1000 predictions), output to a file. The whole process —
-//!    CSV parsing and validation, learning, printing — is timed. The binary
-//!    is the one Cargo builds for this bench with the same profile
-//!    (`CARGO_BIN_EXE_darling`, set for benches as for integration tests), so
-//!    the rate never comes from a stale or debug build of the command;
+//! 1. runs the `darling` binary itself, `darling replay --variant V --every
+//!    1000000` (one checkpoint of 1000 predictions at the end), output to a
+//!    file, for V = paper and improved. The whole process — CSV parsing and
+//!    validation, learning, printing — is timed. The binary is the one Cargo
+//!    builds for this bench with the same profile (`CARGO_BIN_EXE_darling`),
+//!    so the rate never comes from a stale or debug build of the command.
+//!    `DARLING_REPLAY_BASELINE=PATH` names another `darling` (say, the
+//!    previous commit's); then each run of ours alternates with one of it,
+//!    the outputs must be identical, and the ratios are printed;
 //! 2. times `read_stream` alone in-process, the parsing and validation part
 //!    of that path;
 //! 3. runs the optimised learner (`Learner::observe_and_rebuild`) and the
@@ -24,8 +27,10 @@
 //! a shared virtual machine the two differ by the time the CPU was taken
 //! away; CPU seconds are the steadier measure of the code itself.
 //!
-//! `DARLING_REPLAY_TRIALS` overrides the stream length. Run with
-//! `cargo bench --features test-utils --bench replay_rate`.
+//! `DARLING_REPLAY_TRIALS` overrides the stream length, `DARLING_REPLAY_RUNS`
+//! the runs per binary and variant (default 2; the fastest CPU time is
+//! reported); `DARLING_REPLAY_KEEP=DIR` writes S.csv and Q.csv to DIR and
+//! keeps them. Run with `cargo bench --bench replay_rate`.
 
 /*
 ## 2026-12-13, core at ce9fcd9, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 20 % steal), rustc 1.95.0
@@ -53,41 +58,75 @@ use darling_grasp::test_utils::{
     GRIPPER_ATTRIBUTES, NaiveStore, NaiveTree, Sample, gripper_queries, gripper_stream,
 };
 
-const TRIALS: usize = 2_000_000;
+const TRIALS: usize = 1_000_000;
 const QUERIES: usize = 1000;
-const ROUNDS: usize = 20;
+const RUNS: usize = 2;
 const BASELINE_TRIALS: usize = 50_000;
 /// Clock ticks per second of the `/proc` CPU times (`getconf CLK_TCK`).
 const TICKS_PER_SECOND: f64 = 100.0;
 
+fn env_or(name: &str, default: usize) -> Result<usize, Box<dyn Error>> {
+    match std::env::var(name) {
+        Ok(v) => Ok(v.parse().map_err(|e| format!("{name}={v}: {e}"))?),
+        Err(_) => Ok(default),
+    }
+}
+
 fn main() -> Result<(), Box<dyn Error>> {
-    let trials = match std::env::var("DARLING_REPLAY_TRIALS") {
-        Ok(v) => v.parse()?,
-        Err(_) => TRIALS,
-    };
+    let trials = env_or("DARLING_REPLAY_TRIALS", TRIALS)?.max(1);
+    let runs = env_or("DARLING_REPLAY_RUNS", RUNS)?.max(1);
     let stream = gripper_stream(trials, Some(trials / 2), 1);
     let queries = gripper_queries(QUERIES, 1);
     let dir = tempfile::tempdir()?;
-    let s_csv = dir.path().join("S.csv");
-    let q_csv = dir.path().join("Q.csv");
-    let out_csv = dir.path().join("out.csv");
+    // DARLING_REPLAY_KEEP=DIR keeps the inputs there (for a profiler).
+    let inputs = std::env::var_os("DARLING_REPLAY_KEEP").map_or_else(|| dir.path().to_owned(), Into::into);
+    std::fs::create_dir_all(&inputs)?;
+    let s_csv = inputs.join("S.csv");
+    let q_csv = inputs.join("Q.csv");
     write_csv(&s_csv, |w| stream.write_stream_csv(w, &GRIPPER_ATTRIBUTES))?;
     write_csv(&q_csv, |w| queries.write_queries_csv(w, &GRIPPER_ATTRIBUTES))?;
-    let every = (trials / ROUNDS).max(1);
+    let files = Files {
+        stream: &s_csv,
+        queries: &q_csv,
+        every: trials,
+    };
 
-    let exe = Path::new(env!("CARGO_BIN_EXE_darling"));
+    let ours = Path::new(env!("CARGO_BIN_EXE_darling"));
+    let baseline = std::env::var_os("DARLING_REPLAY_BASELINE").map(std::path::PathBuf::from);
     println!(
-        "replay_rate: {trials} trials, {QUERIES} queries, --every {every}; {}",
-        exe.display()
+        "replay_rate: {trials} trials, {QUERIES} queries, --every {trials}, {runs} runs each; ours {}{}",
+        ours.display(),
+        baseline
+            .as_ref()
+            .map_or(String::new(), |b| format!(", baseline {}", b.display()))
     );
-    let replay = run_replay(exe, &s_csv, &q_csv, every, &out_csv)?;
-    let rows = BufReader::new(File::open(&out_csv)?).lines().count();
-    assert_eq!(
-        rows,
-        1 + (trials / every) * QUERIES,
-        "darling replay printed every round"
-    );
-    report("darling replay, end to end", trials, replay);
+    for variant in ["paper", "improved"] {
+        let mut best_ours: Option<Times> = None;
+        let mut best_base: Option<Times> = None;
+        for run in 0..runs {
+            let out = dir.path().join(format!("ours_{variant}.csv"));
+            let t = run_replay(ours, variant, &files, &out)?;
+            best_ours = Some(faster(best_ours, t));
+            check_rows(&out)?;
+            if let Some(base) = &baseline {
+                let base_out = dir.path().join(format!("base_{variant}.csv"));
+                best_base = Some(faster(best_base, run_replay(base, variant, &files, &base_out)?));
+                if run == 0 && std::fs::read(&out)? != std::fs::read(&base_out)? {
+                    return Err(format!("--variant {variant}: the baseline answers differently").into());
+                }
+            }
+        }
+        let ours_t = best_ours.expect("runs >= 1");
+        report(&format!("darling replay --variant {variant}"), trials, ours_t);
+        if let Some(base_t) = best_base {
+            report("  baseline", trials, base_t);
+            println!(
+                "  ours / baseline: {:.2}x per CPU second, {:.2}x per wall second (same answers)",
+                base_t.cpu / ours_t.cpu,
+                base_t.wall / ours_t.wall
+            );
+        }
+    }
 
     let parse = Timed::start();
     let parsed = read_stream(BufReader::new(File::open(&s_csv)?), "S.csv")?;
@@ -108,6 +147,30 @@ fn main() -> Result<(), Box<dyn Error>> {
         naive.wall / ours.wall,
         naive.cpu / ours.cpu
     );
+    Ok(())
+}
+
+/// The replay's input files and checkpoint interval.
+struct Files<'a> {
+    stream: &'a Path,
+    queries: &'a Path,
+    every: usize,
+}
+
+/// The run with less CPU time.
+fn faster(best: Option<Times>, t: Times) -> Times {
+    match best {
+        Some(b) if b.cpu <= t.cpu => b,
+        _ => t,
+    }
+}
+
+/// The replay printed its header and one checkpoint of every query.
+fn check_rows(out: &Path) -> Result<(), Box<dyn Error>> {
+    let rows = BufReader::new(File::open(out)?).lines().count();
+    if rows != 1 + QUERIES {
+        return Err(format!("{}: {rows} rows, expected {}", out.display(), 1 + QUERIES).into());
+    }
     Ok(())
 }
 
@@ -193,22 +256,24 @@ fn write_csv(
 }
 
 /// Wall time and CPU time of one `darling replay` process, output to `out`.
-fn run_replay(exe: &Path, s: &Path, q: &Path, every: usize, out: &Path) -> Result<Times, Box<dyn Error>> {
+fn run_replay(exe: &Path, variant: &str, files: &Files<'_>, out: &Path) -> Result<Times, Box<dyn Error>> {
     let cpu_before = cpu_seconds(CpuOf::WaitedChildren);
     let started = Instant::now();
     let status = Command::new(exe)
         .arg("replay")
+        .arg("--variant")
+        .arg(variant)
         .arg("--stream")
-        .arg(s)
+        .arg(files.stream)
         .arg("--queries")
-        .arg(q)
+        .arg(files.queries)
         .arg("--every")
-        .arg(every.to_string())
+        .arg(files.every.to_string())
         .stdout(Stdio::from(File::create(out)?))
         .status()?;
     let wall = started.elapsed().as_secs_f64();
     if !status.success() {
-        return Err(format!("darling replay failed: {status}").into());
+        return Err(format!("{} replay --variant {variant} failed: {status}", exe.display()).into());
     }
     Ok(Times {
         wall,

@@ -9,6 +9,10 @@
 //! keeps the amortised cost per change logarithmic. Pruning only uses split
 //! planes, so the search stays exact whatever the buckets hold.
 //!
+//! Each bucket keeps its own copy of its points' coordinates and ids, side
+//! by side in one arena, so a search reads a bucket as one short contiguous
+//! run instead of reaching into the store slot by slot.
+//!
 //! Ties are broken by exemplar id (older first), so the neighbour set — and
 //! hence the whole forgetting process — is deterministic.
 
@@ -58,7 +62,7 @@ pub(crate) trait Points {
     fn id(&self, slot: u32) -> u64;
 }
 
-#[derive(Debug, Clone)]
+#[derive(Debug, Clone, Copy)]
 enum INode {
     Split {
         dim: u32,
@@ -66,13 +70,32 @@ enum INode {
         left: u32,
         right: u32,
     },
-    Bucket(Vec<u32>),
+    /// Index into [`NeighbourIndex::buckets`].
+    Bucket(u32),
 }
 
-/// The index itself; holds slots only, the points stay in the store.
+/// Where a bucket's entries lie in the arena.
+#[derive(Debug, Clone, Copy)]
+struct Bucket {
+    start: u32,
+    len: u32,
+    cap: u32,
+}
+
+/// The index itself: split planes, and buckets holding slots with copies of
+/// their ids and coordinates.
 #[derive(Debug, Clone, Default)]
 pub(crate) struct NeighbourIndex {
     nodes: Vec<INode>,
+    buckets: Vec<Bucket>,
+    /// Per arena entry: the store slot, its exemplar id, and (`dims` each)
+    /// its coordinates. Entries of a split or grown bucket are left unused
+    /// until the next balanced rebuild clears the arena.
+    slots: Vec<u32>,
+    ids: Vec<u64>,
+    coords: Vec<f64>,
+    dims: usize,
+    /// Per store slot: its bucket, or [`NOT_INDEXED`].
     bucket_of: Vec<u32>,
     len: usize,
     changes: usize,
@@ -80,49 +103,45 @@ pub(crate) struct NeighbourIndex {
     offsets: Vec<f64>,
 }
 
-/// The best candidates so far: the m nearest seen, ordered.
-enum Best<'a> {
-    Sorted(&'a mut Vec<Neighbour>, usize),
-    Heap(&'a mut BinaryHeap<Neighbour>, usize),
+/// The best candidates so far: the m nearest seen, ordered, and the squared
+/// distance a candidate must not exceed to be kept.
+struct Best<'a> {
+    kept: Kept<'a>,
+    m: usize,
+    bound: f64,
+}
+
+enum Kept<'a> {
+    Sorted(&'a mut Vec<Neighbour>),
+    Heap(&'a mut BinaryHeap<Neighbour>),
 }
 
 impl Best<'_> {
-    fn full(&self) -> bool {
-        match self {
-            Best::Sorted(v, m) => v.len() >= *m,
-            Best::Heap(h, m) => h.len() >= *m,
-        }
-    }
-
-    /// Squared distance a candidate must not exceed to be kept.
-    fn bound(&self) -> f64 {
-        if !self.full() {
-            return f64::INFINITY;
-        }
-        match self {
-            Best::Sorted(v, _) => v.last().map_or(f64::INFINITY, |n| n.d2),
-            Best::Heap(h, _) => h.peek().map_or(f64::INFINITY, |n| n.d2),
-        }
-    }
-
     fn offer(&mut self, candidate: Neighbour) {
-        match self {
-            Best::Sorted(v, m) => {
-                if v.len() >= *m && candidate >= *v.last().expect("m > 0") {
+        let m = self.m;
+        match &mut self.kept {
+            Kept::Sorted(v) => {
+                if v.len() >= m && candidate >= *v.last().expect("m > 0") {
                     return;
                 }
                 let at = v.partition_point(|n| *n < candidate);
-                if v.len() >= *m {
+                if v.len() >= m {
                     v.pop();
                 }
                 v.insert(at, candidate);
+                if v.len() >= m {
+                    self.bound = v.last().map_or(f64::INFINITY, |n| n.d2);
+                }
             }
-            Best::Heap(h, m) => {
-                if h.len() < *m {
+            Kept::Heap(h) => {
+                if h.len() < m {
                     h.push(candidate);
                 } else if candidate < *h.peek().expect("m > 0") {
                     h.pop();
                     h.push(candidate);
+                }
+                if h.len() >= m {
+                    self.bound = h.peek().map_or(f64::INFINITY, |n| n.d2);
                 }
             }
         }
@@ -133,13 +152,19 @@ impl NeighbourIndex {
     /// Rebuilds a balanced index over `slots`.
     pub(crate) fn rebuild(&mut self, points: &impl Points, mut slots: Vec<u32>) {
         self.nodes.clear();
+        self.buckets.clear();
+        self.slots.clear();
+        self.ids.clear();
+        self.coords.clear();
+        self.dims = points.dims();
         self.bucket_of.iter_mut().for_each(|b| *b = NOT_INDEXED);
         self.len = slots.len();
         self.changes = 0;
-        self.nodes.push(INode::Bucket(Vec::new()));
+        self.nodes.push(INode::Bucket(0));
         self.build(points, 0, &mut slots);
     }
 
+    /// Makes node `id` the root of a subtree over `slots`.
     fn build(&mut self, points: &impl Points, id: usize, slots: &mut [u32]) {
         let split = if slots.len() > BUCKET_MAX {
             median_split(points, slots)
@@ -147,17 +172,12 @@ impl NeighbourIndex {
             None
         };
         let Some((dim, threshold, n_left)) = split else {
-            for &s in slots.iter() {
-                self.set_bucket(s, id);
-            }
-            let mut items = Vec::with_capacity(BUCKET_MAX + 1);
-            items.extend_from_slice(slots);
-            self.nodes[id] = INode::Bucket(items);
+            self.nodes[id] = INode::Bucket(self.new_bucket(points, slots));
             return;
         };
         let left = self.nodes.len();
-        self.nodes.push(INode::Bucket(Vec::new()));
-        self.nodes.push(INode::Bucket(Vec::new()));
+        self.nodes.push(INode::Bucket(0));
+        self.nodes.push(INode::Bucket(0));
         self.nodes[id] = INode::Split {
             dim: dim as u32,
             threshold,
@@ -169,12 +189,42 @@ impl NeighbourIndex {
         self.build(points, left + 1, r);
     }
 
-    fn set_bucket(&mut self, slot: u32, bucket: usize) {
+    /// A bucket at the end of the arena holding `slots`, with room for
+    /// [`BUCKET_MAX`]; more only for coincident points, which no plane
+    /// splits: then twice as many as it holds, so growing it costs amortised
+    /// constant time per insert.
+    fn new_bucket(&mut self, points: &impl Points, slots: &[u32]) -> u32 {
+        let cap = if slots.len() <= BUCKET_MAX {
+            BUCKET_MAX
+        } else {
+            2 * slots.len()
+        };
+        let start = self.slots.len();
+        let bucket = self.buckets.len() as u32;
+        for &s in slots {
+            self.set_bucket(s, bucket);
+            self.slots.push(s);
+            self.ids.push(points.id(s));
+            self.coords.extend_from_slice(points.point(s));
+        }
+        let unused = cap - slots.len();
+        self.slots.resize(start + cap, NOT_INDEXED);
+        self.ids.resize(start + cap, 0);
+        self.coords.resize(self.coords.len() + unused * self.dims, 0.0);
+        self.buckets.push(Bucket {
+            start: start as u32,
+            len: slots.len() as u32,
+            cap: cap as u32,
+        });
+        bucket
+    }
+
+    fn set_bucket(&mut self, slot: u32, bucket: u32) {
         let s = slot as usize;
         if self.bucket_of.len() <= s {
             self.bucket_of.resize(s + 1, NOT_INDEXED);
         }
-        self.bucket_of[s] = bucket as u32;
+        self.bucket_of[s] = bucket;
     }
 
     /// Number of indexed points.
@@ -190,7 +240,7 @@ impl NeighbourIndex {
     /// Adds `slot`, whose point is already in `points`.
     pub(crate) fn insert(&mut self, points: &impl Points, slot: u32) {
         if self.nodes.is_empty() {
-            self.nodes.push(INode::Bucket(Vec::new()));
+            self.rebuild(points, Vec::new());
         }
         let p = points.point(slot);
         let mut id = 0;
@@ -203,42 +253,59 @@ impl NeighbourIndex {
         {
             id = if p[dim as usize] < threshold { left } else { right } as usize;
         }
-        self.set_bucket(slot, id);
+        let INode::Bucket(b) = self.nodes[id] else {
+            unreachable!("the descent ends at a bucket")
+        };
         self.len += 1;
         self.changes += 1;
-        let INode::Bucket(items) = &mut self.nodes[id] else {
-            unreachable!()
-        };
-        items.push(slot);
-        if items.len() > BUCKET_MAX {
-            let mut items = std::mem::take(items);
-            self.build(points, id, &mut items);
+        let bucket = self.buckets[b as usize];
+        if bucket.len < bucket.cap {
+            let e = (bucket.start + bucket.len) as usize;
+            self.slots[e] = slot;
+            self.ids[e] = points.id(slot);
+            self.coords[e * self.dims..(e + 1) * self.dims].copy_from_slice(p);
+            self.buckets[b as usize].len += 1;
+            self.set_bucket(slot, b);
+            return;
         }
+        // Full: split it (or, for coincident points, move it to a bigger one).
+        let (start, len) = (bucket.start as usize, bucket.len as usize);
+        let mut items = Vec::with_capacity(len + 1);
+        items.extend_from_slice(&self.slots[start..start + len]);
+        items.push(slot);
+        self.build(points, id, &mut items);
     }
 
     /// Removes `slot`; a slot that is not indexed is ignored.
     pub(crate) fn remove(&mut self, slot: u32) {
-        let Some(&bucket) = self.bucket_of.get(slot as usize) else {
+        let Some(&b) = self.bucket_of.get(slot as usize) else {
             return;
         };
-        if bucket == NOT_INDEXED {
+        if b == NOT_INDEXED {
             return;
         }
-        let INode::Bucket(items) = &mut self.nodes[bucket as usize] else {
-            unreachable!()
+        let bucket = self.buckets[b as usize];
+        let (start, len) = (bucket.start as usize, bucket.len as usize);
+        let Some(pos) = self.slots[start..start + len].iter().position(|&s| s == slot) else {
+            return;
         };
-        if let Some(pos) = items.iter().position(|&s| s == slot) {
-            items.swap_remove(pos);
-            self.bucket_of[slot as usize] = NOT_INDEXED;
-            self.len -= 1;
-            self.changes += 1;
-        }
+        let (e, last) = (start + pos, start + len - 1);
+        self.slots[e] = self.slots[last];
+        self.ids[e] = self.ids[last];
+        let d = self.dims;
+        self.coords.copy_within(last * d..(last + 1) * d, e * d);
+        self.buckets[b as usize].len -= 1;
+        self.bucket_of[slot as usize] = NOT_INDEXED;
+        self.len -= 1;
+        self.changes += 1;
     }
 
     /// The `m` nearest points to `query`, nearest first, into `out`.
+    /// `points` is unused by the search itself (buckets hold copies); it is
+    /// taken so callers keep the index beside the store it mirrors.
     pub(crate) fn nearest(
         &mut self,
-        points: &impl Points,
+        _points: &impl Points,
         query: &[f64],
         m: usize,
         out: &mut Vec<Neighbour>,
@@ -251,12 +318,21 @@ impl NeighbourIndex {
         offsets.clear();
         offsets.resize(query.len(), 0.0);
         if m <= SORTED_MAX {
-            let mut best = Best::Sorted(out, m);
-            self.search_dims(points, query, &mut offsets, &mut best);
+            let mut best = Best {
+                kept: Kept::Sorted(out),
+                m,
+                bound: f64::INFINITY,
+            };
+            self.search_dims(query, &mut offsets, &mut best);
         } else {
             let mut heap = std::mem::take(&mut self.heap);
             heap.clear();
-            self.search_dims(points, query, &mut offsets, &mut Best::Heap(&mut heap, m));
+            let mut best = Best {
+                kept: Kept::Heap(&mut heap),
+                m,
+                bound: f64::INFINITY,
+            };
+            self.search_dims(query, &mut offsets, &mut best);
             out.extend(heap.drain());
             out.sort_unstable();
             self.heap = heap;
@@ -267,12 +343,12 @@ impl NeighbourIndex {
     /// [`Self::search`] from the root, with the distance unrolled for the
     /// robot's 2 to 4 attributes (a fixed length unrolls: 5 % fewer
     /// instructions over the rotation drift stream).
-    fn search_dims(&self, points: &impl Points, q: &[f64], offsets: &mut [f64], best: &mut Best<'_>) {
+    fn search_dims(&self, q: &[f64], offsets: &mut [f64], best: &mut Best<'_>) {
         match q.len() {
-            2 => self.search::<2>(points, 0, q, offsets, best),
-            3 => self.search::<3>(points, 0, q, offsets, best),
-            4 => self.search::<4>(points, 0, q, offsets, best),
-            _ => self.search::<0>(points, 0, q, offsets, best),
+            2 => self.search::<2>(0, q, offsets, best),
+            3 => self.search::<3>(0, q, offsets, best),
+            4 => self.search::<4>(0, q, offsets, best),
+            _ => self.search::<0>(0, q, offsets, best),
         }
     }
 
@@ -281,29 +357,26 @@ impl NeighbourIndex {
     /// holds the per-dimension part), so a far cell is skipped as soon as it
     /// cannot hold anything at least as near as the current m-th neighbour.
     /// `D` is the number of dimensions, or 0 for "any, read from `q`".
-    fn search<const D: usize>(
-        &self,
-        points: &impl Points,
-        id: usize,
-        q: &[f64],
-        offsets: &mut [f64],
-        best: &mut Best<'_>,
-    ) {
-        match &self.nodes[id] {
-            INode::Bucket(items) => {
+    fn search<const D: usize>(&self, id: usize, q: &[f64], offsets: &mut [f64], best: &mut Best<'_>) {
+        match self.nodes[id] {
+            INode::Bucket(b) => {
                 let dims = if D == 0 { q.len() } else { D };
-                for &slot in items {
-                    let d2 = squared_distance(&q[..dims], &points.point(slot)[..dims]);
-                    if d2 <= best.bound() {
+                let q = &q[..dims];
+                let bucket = self.buckets[b as usize];
+                let (start, end) = (bucket.start as usize, (bucket.start + bucket.len) as usize);
+                let coords = &self.coords[start * dims..end * dims];
+                for (e, c) in (start..end).zip(coords.chunks_exact(dims)) {
+                    let d2 = squared_distance(q, &c[..dims]);
+                    if d2 <= best.bound {
                         best.offer(Neighbour {
                             d2,
-                            id: points.id(slot),
-                            slot,
+                            id: self.ids[e],
+                            slot: self.slots[e],
                         });
                     }
                 }
             }
-            &INode::Split {
+            INode::Split {
                 dim,
                 threshold,
                 left,
@@ -312,7 +385,7 @@ impl NeighbourIndex {
                 let d = dim as usize;
                 let diff = q[d] - threshold;
                 let (near, far) = if diff < 0.0 { (left, right) } else { (right, left) };
-                self.search::<D>(points, near as usize, q, offsets, best);
+                self.search::<D>(near as usize, q, offsets, best);
                 let old = offsets[d];
                 offsets[d] = diff;
                 // Summed afresh in dimension order, like `squared_distance`:
@@ -322,8 +395,8 @@ impl NeighbourIndex {
                     .iter()
                     .map(|o| o * o)
                     .sum();
-                if far_rd <= best.bound() {
-                    self.search::<D>(points, far as usize, q, offsets, best);
+                if far_rd <= best.bound {
+                    self.search::<D>(far as usize, q, offsets, best);
                 }
                 offsets[d] = old;
             }

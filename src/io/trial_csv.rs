@@ -5,6 +5,12 @@
 //! columns. Reading validates every row (count, finiteness, 0/1) and names
 //! the file, line and column of the first problem, so a bad log is refused
 //! whole instead of being half-learned.
+//!
+//! A file is read into memory whole. Plain numeric files (printable ASCII, no
+//! quotes) are split by hand ([`super::plain`]), a fifth of the time the
+//! general CSV reader takes per row; anything else, and every file with a
+//! problem, goes through the general reader, which gives the same values and
+//! names the problem.
 
 use std::io::Read;
 
@@ -124,9 +130,40 @@ impl Queries {
 
 /// Reads a trial stream; `file` names it in errors.
 pub fn read_stream(input: impl Read, file: &str) -> Result<TrialStream, CsvError> {
+    let bytes = read_all(input, file)?;
+    if let Some(plain) = super::plain::stream(&bytes) {
+        return Ok(plain);
+    }
+    read_stream_csv(&bytes[..], file)
+}
+
+/// Reads query points whose columns must be exactly `attributes`.
+pub fn read_queries(input: impl Read, file: &str, attributes: &[String]) -> Result<Queries, CsvError> {
+    let bytes = read_all(input, file)?;
+    if let Some(points) = super::plain::queries(&bytes, attributes) {
+        return Ok(Queries {
+            attributes: attributes.to_vec(),
+            points,
+        });
+    }
+    read_queries_csv(&bytes[..], file, attributes)
+}
+
+fn read_all(mut input: impl Read, file: &str) -> Result<Vec<u8>, CsvError> {
+    let mut bytes = Vec::new();
+    input.read_to_end(&mut bytes).map_err(|e| CsvError::Syntax {
+        file: file.into(),
+        line: 0,
+        reason: format!("read error: {e}"),
+    })?;
+    Ok(bytes)
+}
+
+/// [`read_stream`] through the general CSV reader alone.
+fn read_stream_csv(input: impl Read, file: &str) -> Result<TrialStream, CsvError> {
     let mut rows = Rows::new(input, file)?;
     let header = rows.header.clone();
-    if header.len() < 2 || header.last().map(String::as_str) != Some("success") {
+    if !is_stream_header(&header) {
         return Err(CsvError::Header {
             file: file.into(),
             reason: format!("expected attribute columns then a last column `success`, got {header:?}"),
@@ -149,8 +186,22 @@ pub fn read_stream(input: impl Read, file: &str) -> Result<TrialStream, CsvError
     Ok(stream)
 }
 
-/// Reads query points whose columns must be exactly `attributes`.
-pub fn read_queries(input: impl Read, file: &str, attributes: &[String]) -> Result<Queries, CsvError> {
+/// Attribute columns, then a last column `success`.
+pub(super) fn is_stream_header(header: &[String]) -> bool {
+    header.len() >= 2 && header.last().map(String::as_str) == Some("success")
+}
+
+/// An attribute value as the learner takes it: finite, at most
+/// [`MAX_ABS_ATTRIBUTE`] in magnitude.
+pub(super) fn attribute(cell: &[u8]) -> Option<f64> {
+    std::str::from_utf8(cell)
+        .ok()
+        .and_then(|s| s.parse::<f64>().ok())
+        .filter(|v| v.is_finite() && v.abs() <= MAX_ABS_ATTRIBUTE)
+}
+
+/// [`read_queries`] through the general CSV reader alone.
+fn read_queries_csv(input: impl Read, file: &str, attributes: &[String]) -> Result<Queries, CsvError> {
     let mut rows = Rows::new(input, file)?;
     if rows.header != attributes {
         return Err(CsvError::Header {
@@ -222,10 +273,7 @@ impl<R: Read> Rows<R> {
     }
 
     fn number(&self, record: &csv::ByteRecord, c: usize) -> Result<f64, CsvError> {
-        std::str::from_utf8(&record[c])
-            .ok()
-            .and_then(|s| s.parse::<f64>().ok())
-            .filter(|v| v.is_finite() && v.abs() <= MAX_ABS_ATTRIBUTE)
+        attribute(&record[c])
             .ok_or_else(|| self.cell(record, c, "a finite number of magnitude at most 1e150"))
     }
 
@@ -325,6 +373,71 @@ mod tests {
     fn rejects_invalid_utf8_without_panicking() {
         let err = read_stream(&b"a,success\n\xff\xfe,1\n"[..], "S.csv").unwrap_err();
         assert!(err.to_string().starts_with("S.csv:2: column 1 (a)"), "{err}");
+    }
+
+    /// Text mostly like a numeric log, with the bytes where the fast path
+    /// and the general reader could part: quotes, spaces, tabs, line ends,
+    /// empty lines, form feeds, a byte-order mark, invalid UTF-8.
+    fn loglike() -> impl proptest::strategy::Strategy<Value = Vec<u8>> {
+        use proptest::prelude::*;
+        let cell = prop_oneof![
+            8 => "-?[0-9]{1,3}(\\.[0-9]{0,4})?(e-?[0-9])?",
+            4 => "[01]",
+            1 => "[ \t]{0,2}[0-9][ \t]{0,2}",
+            1 => "(nan|inf|1e200|x|\"1\"|\"a,b\")",
+            1 => Just(String::new()),
+        ];
+        let sep = prop_oneof![8 => Just(","), 3 => Just("\n"), 1 => Just("\r\n"), 1 => Just("\r"), 1 => Just("\n\n"), 1 => Just("\x0c")];
+        let body = proptest::collection::vec((cell, sep), 0..40).prop_map(|parts| {
+            parts
+                .into_iter()
+                .flat_map(|(c, s)| [c, s.to_string()])
+                .collect::<String>()
+        });
+        let header = prop_oneof![
+            Just("a,b,success\n"),
+            Just("a, success \r\n"),
+            Just("\n a,b\n"),
+            Just("\u{feff}a,success\n"),
+            Just("")
+        ];
+        (header, body, any::<bool>()).prop_map(|(h, b, bad_utf8)| {
+            let mut bytes = format!("{h}{b}").into_bytes();
+            if bad_utf8 {
+                bytes.push(0xff);
+            }
+            bytes
+        })
+    }
+
+    proptest::proptest! {
+        /// The fast path reads what the general reader reads, and leaves
+        /// every error to it.
+        #[test]
+        fn the_fast_path_agrees_with_the_csv_reader(bytes in loglike()) {
+            let both = (read_stream(&bytes[..], "S.csv"), read_stream_csv(&bytes[..], "S.csv"));
+            match both {
+                (Ok(fast), Ok(general)) => proptest::prop_assert_eq!(fast, general),
+                (Err(fast), Err(general)) => proptest::prop_assert_eq!(fast.to_string(), general.to_string()),
+                (fast, general) => proptest::prop_assert!(false, "{fast:?} against {general:?}"),
+            }
+            let attrs = vec!["a".to_string(), "b".to_string()];
+            let both = (read_queries(&bytes[..], "Q.csv", &attrs), read_queries_csv(&bytes[..], "Q.csv", &attrs));
+            match both {
+                (Ok(fast), Ok(general)) => proptest::prop_assert_eq!(fast, general),
+                (Err(fast), Err(general)) => proptest::prop_assert_eq!(fast.to_string(), general.to_string()),
+                (fast, general) => proptest::prop_assert!(false, "{fast:?} against {general:?}"),
+            }
+        }
+    }
+
+    #[test]
+    fn plain_logs_take_the_fast_path() {
+        let text = "a_x, a_y ,success\r\n0.01,2e-3,1\n\n -0.5\t,7,0\n";
+        let fast = super::super::plain::stream(text.as_bytes()).expect("plain");
+        assert_eq!(fast, read_stream_csv(text.as_bytes(), "S.csv").unwrap());
+        assert_eq!(fast.locations, vec![0.01, 2e-3, -0.5, 7.0]);
+        assert!(super::super::plain::stream(b"a,success\n\"1\",1\n").is_none());
     }
 
     #[test]
