@@ -25,6 +25,8 @@ const BUCKET_MAX: usize = 12;
 const SORTED_MAX: usize = 64;
 /// Changes tolerated before a balanced rebuild, at least.
 const MIN_REBUILD_CHANGES: usize = 256;
+/// Changes tolerated before a balanced rebuild, per indexed point.
+const REBUILD_FACTOR: usize = 4;
 const NOT_INDEXED: u32 = u32::MAX;
 
 /// One neighbour of a query: squared distance, exemplar id and store slot.
@@ -103,47 +105,72 @@ pub(crate) struct NeighbourIndex {
     offsets: Vec<f64>,
 }
 
-/// The best candidates so far: the m nearest seen, ordered, and the squared
-/// distance a candidate must not exceed to be kept.
-struct Best<'a> {
-    kept: Kept<'a>,
+/// The best candidates so far: the m nearest seen, and the squared distance
+/// a candidate must not exceed to be kept.
+trait Best {
+    fn bound(&self) -> f64;
+    fn offer(&mut self, candidate: Neighbour);
+}
+
+/// The m nearest so far in a sorted array: for the usual small m.
+struct Sorted<'a> {
+    kept: &'a mut Vec<Neighbour>,
     m: usize,
     bound: f64,
 }
 
-enum Kept<'a> {
-    Sorted(&'a mut Vec<Neighbour>),
-    Heap(&'a mut BinaryHeap<Neighbour>),
+impl Best for Sorted<'_> {
+    #[inline]
+    fn bound(&self) -> f64 {
+        self.bound
+    }
+
+    #[inline]
+    fn offer(&mut self, candidate: Neighbour) {
+        let v = &mut *self.kept;
+        if v.len() >= self.m {
+            if candidate >= *v.last().expect("m > 0") {
+                return;
+            }
+            v.pop();
+        }
+        // Insertion from the back: m is small, and most candidates land
+        // near the end.
+        v.push(candidate);
+        let mut at = v.len() - 1;
+        while at > 0 && v[at - 1] > candidate {
+            v[at] = v[at - 1];
+            at -= 1;
+        }
+        v[at] = candidate;
+        if v.len() >= self.m {
+            self.bound = v[v.len() - 1].d2;
+        }
+    }
 }
 
-impl Best<'_> {
+/// The m nearest so far in a max-heap: for large m.
+struct Heap<'a> {
+    kept: &'a mut BinaryHeap<Neighbour>,
+    m: usize,
+    bound: f64,
+}
+
+impl Best for Heap<'_> {
+    fn bound(&self) -> f64 {
+        self.bound
+    }
+
     fn offer(&mut self, candidate: Neighbour) {
-        let m = self.m;
-        match &mut self.kept {
-            Kept::Sorted(v) => {
-                if v.len() >= m && candidate >= *v.last().expect("m > 0") {
-                    return;
-                }
-                let at = v.partition_point(|n| *n < candidate);
-                if v.len() >= m {
-                    v.pop();
-                }
-                v.insert(at, candidate);
-                if v.len() >= m {
-                    self.bound = v.last().map_or(f64::INFINITY, |n| n.d2);
-                }
-            }
-            Kept::Heap(h) => {
-                if h.len() < m {
-                    h.push(candidate);
-                } else if candidate < *h.peek().expect("m > 0") {
-                    h.pop();
-                    h.push(candidate);
-                }
-                if h.len() >= m {
-                    self.bound = h.peek().map_or(f64::INFINITY, |n| n.d2);
-                }
-            }
+        let h = &mut *self.kept;
+        if h.len() < self.m {
+            h.push(candidate);
+        } else if candidate < *h.peek().expect("m > 0") {
+            h.pop();
+            h.push(candidate);
+        }
+        if h.len() >= self.m {
+            self.bound = h.peek().map_or(f64::INFINITY, |n| n.d2);
         }
     }
 }
@@ -234,7 +261,7 @@ impl NeighbourIndex {
 
     /// Whether enough changes accumulated that a balanced rebuild pays off.
     pub(crate) fn wants_rebuild(&self) -> bool {
-        self.changes > self.len.max(MIN_REBUILD_CHANGES)
+        self.changes > REBUILD_FACTOR * self.len.max(MIN_REBUILD_CHANGES)
     }
 
     /// Adds `slot`, whose point is already in `points`.
@@ -318,8 +345,8 @@ impl NeighbourIndex {
         offsets.clear();
         offsets.resize(query.len(), 0.0);
         if m <= SORTED_MAX {
-            let mut best = Best {
-                kept: Kept::Sorted(out),
+            let mut best = Sorted {
+                kept: out,
                 m,
                 bound: f64::INFINITY,
             };
@@ -327,8 +354,8 @@ impl NeighbourIndex {
         } else {
             let mut heap = std::mem::take(&mut self.heap);
             heap.clear();
-            let mut best = Best {
-                kept: Kept::Heap(&mut heap),
+            let mut best = Heap {
+                kept: &mut heap,
                 m,
                 bound: f64::INFINITY,
             };
@@ -343,7 +370,7 @@ impl NeighbourIndex {
     /// [`Self::search`] from the root, with the distance unrolled for the
     /// robot's 2 to 4 attributes (a fixed length unrolls: 5 % fewer
     /// instructions over the rotation drift stream).
-    fn search_dims(&self, q: &[f64], offsets: &mut [f64], best: &mut Best<'_>) {
+    fn search_dims(&self, q: &[f64], offsets: &mut [f64], best: &mut impl Best) {
         match q.len() {
             2 => self.search::<2>(0, q, offsets, best),
             3 => self.search::<3>(0, q, offsets, best),
@@ -357,7 +384,7 @@ impl NeighbourIndex {
     /// holds the per-dimension part), so a far cell is skipped as soon as it
     /// cannot hold anything at least as near as the current m-th neighbour.
     /// `D` is the number of dimensions, or 0 for "any, read from `q`".
-    fn search<const D: usize>(&self, id: usize, q: &[f64], offsets: &mut [f64], best: &mut Best<'_>) {
+    fn search<const D: usize>(&self, id: usize, q: &[f64], offsets: &mut [f64], best: &mut impl Best) {
         match self.nodes[id] {
             INode::Bucket(b) => {
                 let dims = if D == 0 { q.len() } else { D };
@@ -367,7 +394,7 @@ impl NeighbourIndex {
                 let coords = &self.coords[start * dims..end * dims];
                 for (e, c) in (start..end).zip(coords.chunks_exact(dims)) {
                     let d2 = squared_distance(q, &c[..dims]);
-                    if d2 <= best.bound {
+                    if d2 <= best.bound() {
                         best.offer(Neighbour {
                             d2,
                             id: self.ids[e],
@@ -395,7 +422,7 @@ impl NeighbourIndex {
                     .iter()
                     .map(|o| o * o)
                     .sum();
-                if far_rd <= best.bound {
+                if far_rd <= best.bound() {
                     self.search::<D>(far as usize, q, offsets, best);
                 }
                 offsets[d] = old;
