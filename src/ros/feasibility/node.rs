@@ -173,7 +173,7 @@ impl Shared {
                 "parameters changed ({}); relabelling every map in the background once journaled",
                 checked
                     .iter()
-                    .map(|(n, v)| format!("{n}={v:?}"))
+                    .map(|(n, v)| format!("{n}={}", crate::ros::param_store::display_value(v)))
                     .collect::<Vec<_>>()
                     .join(", "),
             );
@@ -319,7 +319,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         images,
     } = Endpoints::create(&mut node, &setup, &store, state.maps())?;
 
-    let param_server = ParamServer::new(&mut node, &context)?;
+    let param_server = ParamServer::new(&mut node)?;
     runtime::spawn_spinner(&mut node)?;
 
     let (jobs_tx, jobs_rx) = mpsc::unbounded_channel();
