@@ -464,31 +464,21 @@ fn split_value(slots: &[u32], coord: impl Fn(u32) -> f64) -> f64 {
 /// Returns (dim, threshold, number of slots moved left): those left are
 /// below the threshold, the others at or above it.
 pub(crate) fn median_split(points: &impl Points, slots: &mut [u32]) -> Option<(usize, f64, usize)> {
-    let dims = points.dims();
-    let mut lower = vec![f64::INFINITY; dims];
-    let mut upper = vec![f64::NEG_INFINITY; dims];
-    for &s in slots.iter() {
-        for (d, &v) in points.point(s).iter().enumerate() {
-            lower[d] = lower[d].min(v);
-            upper[d] = upper[d].max(v);
-        }
-    }
-    let dim = (0..dims).max_by(|&a, &b| {
-        (upper[a] - lower[a])
-            .total_cmp(&(upper[b] - lower[b]))
-            .then(b.cmp(&a))
-    })?;
-    if upper[dim] - lower[dim] <= 0.0 {
-        return None;
-    }
+    let (dim, lower) = match points.dims() {
+        1 => widest::<1>(points, slots),
+        2 => widest::<2>(points, slots),
+        3 => widest::<3>(points, slots),
+        4 => widest::<4>(points, slots),
+        _ => widest::<0>(points, slots),
+    }?;
     let coord = |s: u32| points.point(s)[dim];
     let mut threshold = split_value(slots, coord);
-    if threshold <= lower[dim] {
+    if threshold <= lower {
         // The median equals the minimum: split just above it instead.
         threshold = slots
             .iter()
             .map(|&s| coord(s))
-            .filter(|&v| v > lower[dim])
+            .filter(|&v| v > lower)
             .fold(f64::INFINITY, f64::min);
     }
     let mut n_left = 0;
@@ -499,4 +489,38 @@ pub(crate) fn median_split(points: &impl Points, slots: &mut [u32]) -> Option<(u
         }
     }
     Some((dim, threshold, n_left))
+}
+
+/// The dimension over which `slots` spread widest (the lowest such
+/// dimension on a tie) and their least coordinate there, or `None` when they
+/// all coincide. `D` is the number of dimensions (unrolled, on the stack),
+/// or 0 for "any".
+fn widest<const D: usize>(points: &impl Points, slots: &[u32]) -> Option<(usize, f64)> {
+    let dims = if D == 0 { points.dims() } else { D };
+    let mut on_stack = ([f64::INFINITY; D], [f64::NEG_INFINITY; D]);
+    let mut on_heap: (Vec<f64>, Vec<f64>);
+    let (lower, upper): (&mut [f64], &mut [f64]) = if D == 0 {
+        on_heap = (vec![f64::INFINITY; dims], vec![f64::NEG_INFINITY; dims]);
+        (&mut on_heap.0, &mut on_heap.1)
+    } else {
+        (&mut on_stack.0, &mut on_stack.1)
+    };
+    for &s in slots {
+        let p = &points.point(s)[..dims];
+        for d in 0..dims {
+            // Attributes are finite, so plain comparisons are min and max.
+            if p[d] < lower[d] {
+                lower[d] = p[d];
+            }
+            if p[d] > upper[d] {
+                upper[d] = p[d];
+            }
+        }
+    }
+    let dim = (0..dims).max_by(|&a, &b| {
+        (upper[a] - lower[a])
+            .total_cmp(&(upper[b] - lower[b]))
+            .then(b.cmp(&a))
+    })?;
+    (upper[dim] - lower[dim] > 0.0).then_some((dim, lower[dim]))
 }
