@@ -41,15 +41,15 @@ impl Confidence {
 
 /// Which forgetting rule a learner follows.
 ///
-/// `Paper` is the algorithm exactly as published. `Improved` changes three
-/// rules: a neighbour whose outcome the new observation contradicts decays at
-/// the faster rate `tau_contradicted`
+/// `Paper` is the algorithm exactly as published. `Improved` changes the
+/// forgetting rules and the answer: a neighbour whose outcome the new
+/// observation contradicts decays at the faster rate `tau_contradicted`
 /// ([`crate::core::forgetting::outcome_aware`]); m counts only the part of
 /// the store new observations recently reached
 /// ([`crate::core::forgetting::recently_reached`]), so a newly sampled region
-/// is not starved; and an empty 2^k child takes the outcome of its parent's
-/// exemplar nearest to its centre instead of failure. Regions no new
-/// observation reaches keep their weight under both.
+/// is not starved; and answers are read from the live store, not from the
+/// last tree ([`crate::core::learner::live`]). Regions no new observation
+/// reaches keep their weight under both.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Default)]
 pub enum Variant {
     /// The 1993 rules, bit for bit. The core's default.
