@@ -394,11 +394,6 @@ impl ExemplarStore {
     /// that forgetting has not cleared yet no longer speaks.
     /// `query` must be checked.
     pub(crate) fn nearest_outcomes(&self, query: &[f64], k: usize, min_new: usize) -> (u32, u32) {
-        let points = Slots {
-            dims: self.dims,
-            locations: &self.locations,
-            ids: &self.ids,
-        };
         let mut out = Vec::with_capacity(k);
         let mut stack = [0.0f64; 16];
         let mut heap;
@@ -408,7 +403,7 @@ impl ExemplarStore {
             heap = vec![0.0; self.dims];
             &mut heap
         };
-        self.index.nearest_shared(&points, query, k, &mut out, offsets);
+        self.index.nearest_shared(query, k, &mut out, offsets);
         let start = self.alarm.episode().map(|episode| episode.start);
         let is_new = |nb: &Neighbour| start.is_some_and(|start| self.ids[nb.slot as usize] >= start);
         let new = out.iter().filter(|nb| is_new(nb)).count();
