@@ -167,7 +167,7 @@ def render(directory):
         rows.append([f, f"{common.mean(res[(n, 'DARLING improved')]['rate'] for n in names[f]):,.0f}",
                      f"{common.mean(res[(n, 'ARF')]['rate'] for n in names[f]):,.0f}",
                      f"{min(ratios):.0f}×", f"{common.mean(ratios):.0f}×", store])
-    out.append("\nThroughput (prequential loop), improved against ARF, same run:\n")
+    out.append("\nThroughput (prequential loop), improved against ARF:\n")
     out.append(common.table(["stream", "improved obs/s", "ARF obs/s", "min ratio", "mean ratio",
                              "improved store max"], rows))
     text = "".join(out)
