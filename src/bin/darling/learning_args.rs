@@ -45,6 +45,13 @@ pub struct LearningArgs {
     /// Improved variant: forgetting rate of a contradicted neighbour, in (0, 1]. [default: 0.5]
     #[arg(long, value_name = "T")]
     pub tau_contradicted: Option<f64>,
+    /// Improved variant: stored trials nearest the query behind each answer, in [1, 64]. [default: 9]
+    #[arg(long, value_name = "K")]
+    pub answer_neighbours: Option<usize>,
+    /// Improved variant: after a detected change, count only the trials since it
+    /// when at least this many of the nearest are new, in [1, K]. [default: 3]
+    #[arg(long, value_name = "N")]
+    pub answer_min_new: Option<usize>,
 }
 
 impl LearningArgs {
@@ -66,7 +73,9 @@ impl LearningArgs {
             max_depth,
             max_split_dims,
             variant,
-            tau_contradicted
+            tau_contradicted,
+            answer_neighbours,
+            answer_min_new
         );
         p.check().context("invalid learning parameter")
     }
