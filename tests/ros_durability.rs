@@ -636,6 +636,147 @@ fn a_clean_stop_commits_what_waits_for_the_commit_interval() {
     });
 }
 
+/// Stops every thread of process `pid` as `strace -p` does (ptrace seize
+/// and interrupt, which interrupts each blocking system call with EINTR),
+/// holds it for `hold`, then lets it go.
+fn ptrace_hold(pid: u32, hold: Duration) {
+    std::thread::spawn(move || {
+        let tids: Vec<libc::pid_t> = std::fs::read_dir(format!("/proc/{pid}/task"))
+            .expect("the node's threads")
+            .filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
+            .collect();
+        let mut held = Vec::new();
+        for &tid in &tids {
+            // SAFETY: plain ptrace calls on a child's threads; no memory is shared.
+            unsafe {
+                if libc::ptrace(libc::PTRACE_SEIZE, tid, 0, 0) == 0 {
+                    libc::ptrace(libc::PTRACE_INTERRUPT, tid, 0, 0);
+                    let mut status = 0;
+                    libc::waitpid(tid, &mut status, libc::__WALL);
+                    held.push(tid);
+                }
+            }
+        }
+        assert!(!held.is_empty(), "could not ptrace any of {tids:?}");
+        std::thread::sleep(hold);
+        for tid in held {
+            // SAFETY: as above; detaching resumes the thread.
+            unsafe {
+                libc::ptrace(libc::PTRACE_DETACH, tid, 0, 0);
+            }
+        }
+    })
+    .join()
+    .expect("ptrace thread");
+}
+
+/// A paused node comes back: after SIGSTOP/SIGCONT and a ptrace attach
+/// shorter than its stall limit (6 s) it answers calls and learns new
+/// outcomes again; after a longer stop (its peers dropped it) it says so and
+/// exits with code 1, and a restarted node carries on. In the end every
+/// outcome sent, during the pauses too, is learned (the publisher re-sends
+/// its history to a reader that matches again).
+#[test]
+fn a_paused_or_traced_node_answers_and_learns_again() {
+    if !isolated("a_paused_or_traced_node_answers_and_learns_again") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let stream = Streaming::start(91, "robot_p", 13);
+        let seen = Rc::clone(&stream.seen);
+        let mut t = TestNode::new(91);
+        spawn_caller(t.client(), Rc::clone(&seen));
+        let mut learner = Learner::start_fast(91, &state, tmp.path().join("pause.log"));
+        let mut pid = learner.child.id();
+        until(
+            "a first acknowledged outcome",
+            Duration::from_secs(30),
+            || learner.log(),
+            || seen.acked.get() > 0 && seen.answer_at.get().is_some(),
+        )
+        .await;
+        let kill = |sig: &str, pid: u32| sh(&format!("kill -{sig} {pid}"));
+        let pauses: [(&str, Duration); 4] = [
+            ("SIGSTOP", Duration::from_secs(1)),
+            ("ptrace", Duration::from_secs(1)),
+            ("SIGSTOP", Duration::from_secs(3)),
+            ("SIGSTOP", Duration::from_secs(15)),
+        ];
+        for (how, hold) in pauses {
+            if how == "ptrace" {
+                ptrace_hold(pid, hold);
+            } else {
+                kill("STOP", pid);
+                tokio::time::sleep(hold).await;
+                kill("CONT", pid);
+            }
+            let resumed = Instant::now();
+            if hold > Duration::from_secs(6) {
+                let code = learner.exit_code(Duration::from_secs(30));
+                let log = learner.log();
+                assert_eq!(code, Some(1), "after {how} for {hold:?}:\n{log}");
+                assert!(log.contains("stood still"), "no reason given:\n{log}");
+                eprintln!("{how} for {hold:?}: the node stopped with code 1, as a long stop requires");
+                learner = Learner::start_fast(91, &state, tmp.path().join("pause2.log"));
+                pid = learner.child.id();
+            }
+            let acked = seen.acked.get();
+            until(
+                &format!("an answer after {how} for {hold:?}"),
+                Duration::from_secs(60),
+                || learner.log(),
+                || seen.answer_at.get().is_some_and(|t| t > resumed),
+            )
+            .await;
+            until(
+                &format!("new outcomes learned after {how} for {hold:?}"),
+                Duration::from_secs(60),
+                || {
+                    format!(
+                        "{} acknowledged before, now {}\n{}",
+                        acked,
+                        seen.acked.get(),
+                        learner.log()
+                    )
+                },
+                || seen.acked.get() > acked,
+            )
+            .await;
+            assert_eq!(learner.exit_code(Duration::ZERO), None, "{}", learner.log());
+            eprintln!(
+                "{how} for {hold:?}: answering again after {:?}; {} of {} sent acknowledged",
+                resumed.elapsed(),
+                seen.acked.get(),
+                seen.sent.get()
+            );
+        }
+        seen.pause.set(true);
+        until(
+            "every sent outcome learned",
+            Duration::from_secs(90),
+            || {
+                format!(
+                    "{} acknowledged of {} sent\n{}",
+                    seen.acked.get(),
+                    seen.sent.get(),
+                    learner.log()
+                )
+            },
+            || seen.acked.get() == seen.sent.get(),
+        )
+        .await;
+        let (ok, all) = seen.calls.get();
+        eprintln!(
+            "pauses: {} outcomes sent and learned; {ok} of {all} calls answered",
+            seen.sent.get()
+        );
+        seen.stop.set(true);
+        assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
+    });
+}
+
 fn learner_log(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap_or_default()
 }

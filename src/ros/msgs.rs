@@ -18,7 +18,8 @@ pub const PACKAGE: &str = "darling_grasp_msgs";
 pub struct GraspOutcome {
     /// When the trial ended.
     pub stamp: Time,
-    /// Which robot or gripper made the trial; non-empty.
+    /// Which robot or gripper made the trial; non-empty, at most 256 bytes
+    /// (`MAX_SOURCE_BYTES` in [`crate::ros::feasibility::state`]).
     pub source: String,
     /// Trial number, unique per source.
     pub trial_id: u64,

@@ -5,22 +5,22 @@ use ros2_client::{
     qos::{Durability, History, WhenFull},
 };
 
-/// Depth of the outcome reader: how many received, not yet learned outcomes
-/// may queue before the oldest is dropped.
+/// Depth of the outcome reader: how many received, not yet taken outcomes
+/// may queue before the oldest is overwritten (counted then as
+/// `outcomes_missed`, [`crate::ros::feasibility::ingest`]).
 ///
 /// RustDDS keeps the last `depth` samples of a topic whether the node has
-/// taken them or not, about 530 bytes each, so the depth is also memory the
-/// node holds for good once that many outcomes arrived: about 50 MiB at the former
-/// 100,000, which took 20 s to fill at 5,000 outcomes/s and made the soak
-/// test's memory grow that long (`scripts/soak.sh`); in the same test the
-/// service p99 was 19.5 ms under load with 100,000 and 4.0 ms with 10,000,
-/// and 22 ms against 3 ms once the load had stopped (one run each). The node
-/// takes outcomes off the reader as they come (checking and queueing one for
-/// its commit costs microseconds, and the loop's longest handling seen in
-/// the soak was 1.9 ms), so 10,000 is seconds of backlog at the rates
-/// measured: 50,000 outcomes from one rclpy publisher at 9,900/s were all
-/// learned, and so were 2 × 2,500/s for 60 s.
-pub const OUTCOME_DEPTH: usize = 10_000;
+/// taken them or not, about 530 bytes each with small payloads, so the depth
+/// is also memory held for good once that many outcomes arrived: up to
+/// 26 MiB at 50,000; the node's participant caps it at 8 MiB of payload per
+/// topic as well ([`crate::ros::runtime::MAX_RETAINED_BYTES_PER_TOPIC`]), so
+/// oversized samples cannot multiply it. The node takes outcomes off the
+/// reader before any long work (it only checks and queues them), so this
+/// absorbs what arrives while the loop is descheduled or a publisher
+/// re-sends its history at once: a gripper re-sending 43,000 outcomes to a
+/// restarted node overflowed the former 10,000 by 8,059
+/// (`tests/ros_durability.rs`, the pause test).
+pub const OUTCOME_DEPTH: usize = 50_000;
 
 /// Grasp outcomes: reliable, volatile, keep-last [`OUTCOME_DEPTH`].
 ///

@@ -4,6 +4,7 @@
 
 use std::net::{IpAddr, Ipv4Addr};
 use std::sync::Mutex;
+use std::time::Duration;
 
 use anyhow::{Context as _, anyhow};
 use ros2_client::{
@@ -13,13 +14,37 @@ use ros2_client::{
 
 use super::args::{DiscoveryRange, LogLevel, NodeSetup};
 
+/// How often a node's participant announces itself; the lease it announces
+/// is five periods (10 s), RustDDS's default being 10 s (lease 50 s).
+///
+/// The lease is how long a peer keeps a node killed with `kill -9` matched,
+/// and a reliable publisher keeps every sample that matched reader has not
+/// acknowledged: at 2,000 outcomes/s a dead learner pinned 100,000 samples
+/// (a publisher's whole window, [`super::qos::OUTCOME_PUBLISHER_DEPTH`])
+/// within a 50 s lease, so the restarted learner got nothing more; see
+/// docs/DURABILITY.md for the measurement. The cost is one ~300-byte
+/// announcement every 2 s per node.
+pub const ANNOUNCEMENT_PERIOD: Duration = Duration::from_secs(2);
+
+/// The most payload bytes the node's participant keeps per topic in its DDS
+/// history (8 MiB).
+///
+/// RustDDS keeps a reader topic's last `depth` samples whether they were
+/// taken or not; at the outcome reader's depth that was 900 MB for 1,000
+/// outcomes of 100,000 extents each. A valid outcome's payload is about
+/// 100 bytes (at most about 400 with the longest source), so this bounds
+/// mainly oversized ones (already taken and refused by then).
+pub const MAX_RETAINED_BYTES_PER_TOPIC: usize = 8 << 20;
+
 /// Creates the DDS participant for `setup`.
 ///
 /// With `ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST` only the loopback
 /// interface is used for multicast and advertised, so the node is not
 /// discoverable from other hosts, as Fast DDS does for rclcpp/rclpy nodes.
 pub fn create_context(setup: &NodeSetup) -> anyhow::Result<Context> {
-    let mut builder = DomainParticipantBuilder::new(setup.domain_id);
+    let mut builder = DomainParticipantBuilder::new(setup.domain_id)
+        .with_participant_announcement_period(ANNOUNCEMENT_PERIOD)
+        .with_max_retained_bytes_per_topic(MAX_RETAINED_BYTES_PER_TOPIC);
     if setup.discovery == DiscoveryRange::Localhost {
         builder = builder.with_only_networks([IpAddr::V4(Ipv4Addr::LOCALHOST)]);
     }
@@ -179,6 +204,70 @@ pub async fn shutdown_signal() {
     }
 }
 
+/// How often [`dds_stopped`] checks the DDS threads.
+pub const LIVENESS_PERIOD: Duration = Duration::from_secs(1);
+
+/// The longest the process may stand still (SIGSTOP, a debugger, a frozen
+/// container) and still carry on: 6 s, the lease (five
+/// [`ANNOUNCEMENT_PERIOD`]s) less the two periods its last announcement may
+/// have been sent before the stop and a margin.
+///
+/// A peer that heard nothing from the node for its lease drops it, and a
+/// RustDDS peer does not learn the endpoints of a participant with the same
+/// identity again when it comes back (it has read them once), so the node
+/// would answer no one. After a longer stop the node stops with an error so
+/// that its supervisor starts it afresh (a new identity); its durable state
+/// and the publishers' re-sending lose nothing. Shorter stops (and ptrace
+/// attaches, EINTR anywhere) it rides through.
+pub const STALL_LIMIT: Duration = Duration::from_secs(6);
+
+/// Resolves, with the error to stop the node with, once `running` (checked
+/// every `period`) says the DDS machinery stopped, or once two checks are
+/// further apart than `stall_limit` (the process stood still).
+///
+/// A participant whose event loop or discovery thread has ended sends and
+/// receives nothing, while the process looks healthy; stopping with an error
+/// (exit code 1) lets a supervisor restart the node.
+pub async fn dds_stopped(
+    running: impl Fn() -> bool,
+    period: Duration,
+    stall_limit: Duration,
+) -> anyhow::Error {
+    let mut tick = tokio::time::interval(period);
+    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
+    let mut last = std::time::Instant::now();
+    loop {
+        tick.tick().await;
+        let stood_still = last.elapsed();
+        last = std::time::Instant::now();
+        if !running() {
+            return anyhow!(
+                "the DDS participant's event loop stopped: this node can no longer send or \
+                 receive; stopping so that it can be restarted"
+            );
+        }
+        if stood_still > stall_limit {
+            return anyhow!(
+                "this process stood still for {:.1} s (stopped or traced), longer than {} s: its \
+                 DDS peers have dropped it and would not match it again; stopping so that it can \
+                 be restarted (nothing committed is lost; re-sent outcomes are learned)",
+                stood_still.as_secs_f64(),
+                stall_limit.as_secs()
+            );
+        }
+    }
+}
+
+/// [`dds_stopped`] for the participant of `context`.
+pub fn participant_stopped(context: &Context) -> impl Future<Output = anyhow::Error> + use<> {
+    let participant = context.domain_participant().clone();
+    dds_stopped(
+        move || participant.background_threads_running(),
+        LIVENESS_PERIOD,
+        STALL_LIMIT,
+    )
+}
+
 /// Help text shared by both nodes' `--help`.
 pub fn ros_args_help(node: &str, params: &[super::param_store::ParamSpec]) -> String {
     let mut s = format!(
@@ -270,5 +359,69 @@ where
             eprintln!("{name}: {e:#}");
             ExitCode::FAILURE
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use std::{cell::Cell, rc::Rc};
+
+    use super::*;
+
+    #[test]
+    fn dds_stopped_resolves_once_the_threads_stop_and_not_before() {
+        let rt = tokio::runtime::Builder::new_current_thread()
+            .enable_time()
+            .build()
+            .expect("runtime");
+        rt.block_on(async {
+            let running = Rc::new(Cell::new(true));
+            let probe = Rc::clone(&running);
+            let checks = Rc::new(Cell::new(0u32));
+            let counted = Rc::clone(&checks);
+            let watch = dds_stopped(
+                move || {
+                    counted.set(counted.get() + 1);
+                    probe.get()
+                },
+                Duration::from_millis(5),
+                Duration::from_secs(3600),
+            );
+            tokio::pin!(watch);
+            // While running it checks again and again and never resolves.
+            while checks.get() < 20 {
+                assert!(
+                    tokio::time::timeout(Duration::from_millis(50), &mut watch)
+                        .await
+                        .is_err(),
+                    "resolved while running"
+                );
+            }
+            running.set(false);
+            let err = tokio::time::timeout(Duration::from_secs(30), &mut watch)
+                .await
+                .expect("a stopped participant is reported");
+            assert!(err.to_string().contains("event loop stopped"), "{err}");
+
+            // A stop of the whole thread longer than the limit is reported too.
+            let checks = Rc::new(Cell::new(0u32));
+            let counted = Rc::clone(&checks);
+            let watch = dds_stopped(
+                move || {
+                    counted.set(counted.get() + 1);
+                    if counted.get() == 10 {
+                        std::thread::sleep(Duration::from_millis(300));
+                    }
+                    true
+                },
+                Duration::from_millis(5),
+                Duration::from_millis(200),
+            );
+            let err = tokio::time::timeout(Duration::from_secs(30), watch)
+                .await
+                .expect("a stall is reported");
+            assert!(err.to_string().contains("stood still"), "{err}");
+            assert!(checks.get() >= 11, "reported before the stall: {}", checks.get());
+        });
     }
 }

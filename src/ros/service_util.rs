@@ -88,3 +88,42 @@ impl ReplyGate {
         start.elapsed()
     }
 }
+
+/// Whether the `count`th event of a kind is logged: the first ten, then
+/// every thousandth, so a flood of bad input costs a few log lines a second
+/// while its counters (in /diagnostics) stay exact.
+pub fn should_log(count: u64) -> bool {
+    count <= 10 || count.is_multiple_of(1000)
+}
+
+/// Counts refused requests by kind and says which to log ([`should_log`]).
+#[derive(Debug, Default)]
+pub struct RefusalLog {
+    counts: RefCell<std::collections::HashMap<&'static str, u64>>,
+}
+
+impl RefusalLog {
+    /// Counts one refusal of `kind`; its number when this one is to be logged.
+    pub fn note(&self, kind: &'static str) -> Option<u64> {
+        let mut counts = self.counts.borrow_mut();
+        let n = counts.entry(kind).or_default();
+        *n += 1;
+        should_log(*n).then_some(*n)
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    #[test]
+    fn refusals_are_logged_ten_times_then_every_thousandth_per_kind() {
+        let log = RefusalLog::default();
+        let logged: Vec<u64> = (0..5000).filter_map(|_| log.note("bad_extents")).collect();
+        let mut expected: Vec<u64> = (1..=10).collect();
+        expected.extend([1000, 2000, 3000, 4000, 5000]);
+        assert_eq!(logged, expected);
+        // Another kind has its own count.
+        assert_eq!(log.note("unknown_orientation"), Some(1));
+    }
+}

@@ -3,6 +3,7 @@
 
 mod endpoints;
 pub mod image;
+pub mod ingest;
 pub mod node;
 pub mod params;
 pub mod persistence;

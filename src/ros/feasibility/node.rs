@@ -9,10 +9,15 @@
 //! time) while the previous tree keeps answering (the paper's §4 interleaved
 //! schedule), so a query never waits for either; their threads run at
 //! background priority ([`crate::ros::background`]). The loop takes a
-//! waiting call before anything else and learns committed entries a few at
-//! a time (`LEARN_PER_TURN`), so a call waits for at most a few
-//! observations' forgetting. Images and /diagnostics go out only while a
-//! reader is matched ([`crate::ros::readers`] says why).
+//! waiting call before anything else, then outcomes, and learns committed
+//! entries a few at a time (`LEARN_PER_TURN`) in between, so a call waits
+//! for at most a few observations' forgetting, and the outcome reader's
+//! bounded history is emptied as fast as outcomes arrive: what waits, waits
+//! in the node's own bounded, counted queues
+//! ([`MAX_UNLEARNED`](super::state::MAX_UNLEARNED)). Images and /diagnostics
+//! go out only while a reader is matched ([`crate::ros::readers`] says why).
+//! Once a second the loop checks that the DDS threads still run
+//! ([`runtime::participant_stopped`]) and stops with an error if not.
 
 use std::{cell::RefCell, collections::VecDeque, rc::Rc, sync::Arc, time::Instant};
 
@@ -24,9 +29,10 @@ use tokio::sync::{Semaphore, mpsc};
 use super::{
     endpoints::{Endpoints, FeasibilityServer},
     image,
+    ingest::SequenceWatch,
     params::{self, LEARNING},
     persistence::{self, Durability},
-    state::{FeasibilityState, RebuildJob},
+    state::{FeasibilityState, MAX_UNLEARNED, RebuildJob, Rejection},
     writer::{Batch, Done, Pending},
 };
 use crate::persist::Entry;
@@ -37,7 +43,7 @@ use crate::ros::{
     param_store::ParamStore,
     readers::ReaderWatch,
     runtime,
-    service_util::ReplyGate,
+    service_util::{RefusalLog, ReplyGate, should_log},
     std_msgs::{DiagnosticArray, DiagnosticStatus, Header, Image, KeyValue, Time},
 };
 
@@ -65,6 +71,12 @@ struct Shared {
     durable: RefCell<Durability>,
     /// Committed entries not learned yet, in commit order ([`Shared::learn_some`]).
     committed: RefCell<VecDeque<(u64, Entry)>>,
+    /// Holes in the publishers' numbering: outcomes that never arrived.
+    sequences: RefCell<SequenceWatch>,
+    /// Outcomes that never arrived, in all ([`SequenceWatch`]).
+    missed: std::cell::Cell<u64>,
+    /// Refused feasibility requests, by kind, for rate-limited logging.
+    refusals: RefusalLog,
 }
 
 /// Committed entries learned per turn of the node's loop. A commit can land
@@ -226,6 +238,13 @@ impl Shared {
         !self.committed.borrow().is_empty()
     }
 
+    /// Outcomes admitted and not learned yet: waiting for their commit, in
+    /// it, or committed and waiting to be learned.
+    fn unlearned(&self) -> u64 {
+        let d = self.durable.borrow();
+        d.pending.last_seq().saturating_sub(d.applied)
+    }
+
     /// Learns up to [`LEARN_PER_TURN`] committed entries in commit order,
     /// then snapshots when due.
     fn learn_some(&self) {
@@ -339,6 +358,9 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         jobs: jobs_tx,
         durable: RefCell::new(opened.durability),
         committed: RefCell::new(VecDeque::new()),
+        sequences: RefCell::new(SequenceWatch::default()),
+        missed: std::cell::Cell::new(0),
+        refusals: RefusalLog::default(),
     });
     shared.flush();
     let mut status = Status {
@@ -376,34 +398,60 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     let mut tick = tokio::time::interval(std::time::Duration::from_secs(1));
     let shutdown = runtime::shutdown_signal();
     tokio::pin!(shutdown);
+    // Holds a handle of the participant: dropped before the context below.
+    let mut dds_stopped = Box::pin(runtime::participant_stopped(&context));
+    let mut failure = None;
+    // Outcomes taken since committed entries were last learned.
+    let mut taken = 0;
     loop {
         let commit_at = shared.commit_deferred_until();
         tokio::select! {
             // Answers first: a call waits for no outcome that arrived with it.
             biased;
             () = &mut shutdown => break,
+            e = &mut dds_stopped => {
+                log::error!("{e:#}");
+                failure = Some(e);
+                break;
+            }
             Some(r) = requests.next() => match r {
                 Ok((id, req)) => answer(&shared, &server, &gate, id, &req).await,
                 Err(e) => {
                     shared.state.borrow_mut().counters.queries_bad += 1;
-                    log::warn!("malformed feasibility request: {e:?}");
+                    if let Some(n) = shared.refusals.note("malformed") {
+                        log::warn!("malformed feasibility request (#{n} of its kind): {e:?}");
+                    }
                 }
             },
             Some(d) = done.recv() => shared.on_done(d)?,
             () = tokio::time::sleep_until(commit_at.unwrap_or_else(Instant::now).into()),
                 if commit_at.is_some() => shared.flush(),
             _ = tick.tick() => status.tick(&node, &shared),
-            // Learning before new outcomes, so the backlog of committed
-            // entries never grows without bound under a flood.
-            () = std::future::ready(()), if shared.learning_due() => shared.learn_some(),
-            Some(r) = outcomes.next() => match r {
-                Ok((outcome, _info)) => on_outcome(&shared, &outcome),
-                Err(e) => on_malformed_outcome(&shared, &e),
-            },
+            // Outcomes before learning, so the reader's bounded history
+            // never overwrites one; learning keeps up at twice their pace.
+            Some(r) = outcomes.next() => {
+                match r {
+                    Ok((outcome, info)) => on_outcome(&shared, &outcome, &info),
+                    Err(e) => on_malformed_outcome(&shared, &e),
+                }
+                taken += 1;
+                if taken >= LEARN_PER_TURN / 2 {
+                    taken = 0;
+                    shared.learn_some();
+                }
+            }
+            () = std::future::ready(()), if shared.learning_due() => {
+                taken = 0;
+                shared.learn_some();
+            }
         }
     }
+    drop(dds_stopped);
     log::info!("shutting down");
     shared.drain(&mut done).await?;
+    if let Some(e) = failure {
+        return Err(e);
+    }
     // Endpoints first, then the node, then the participant, so that DDS can
     // announce each removal while its event loop still runs.
     for t in tasks {
@@ -434,8 +482,14 @@ async fn answer(
 ) {
     let received = Instant::now();
     let response = shared.state.borrow_mut().query(req);
-    if response.status != GraspFeasibilityResponse::STATUS_OK {
-        log::warn!("feasibility request refused: {}", response.message);
+    if response.status != GraspFeasibilityResponse::STATUS_OK
+        && let Some(n) = shared.refusals.note(refusal_kind(response.status))
+    {
+        log::warn!(
+            "feasibility request refused (#{n} {}): {}",
+            refusal_kind(response.status),
+            response.message
+        );
     }
     if gate.is_ready(id) {
         // Known client: answer inline, without a task hop.
@@ -457,6 +511,17 @@ async fn answer(
             received.elapsed()
         );
     });
+}
+
+/// A refused answer's kind, for its log counter.
+fn refusal_kind(status: u8) -> &'static str {
+    match status {
+        GraspFeasibilityResponse::STATUS_BAD_EXTENTS => "bad_extents",
+        GraspFeasibilityResponse::STATUS_UNKNOWN_ORIENTATION => "unknown_orientation",
+        GraspFeasibilityResponse::STATUS_UNKNOWN_APPROACH => "unknown_approach",
+        GraspFeasibilityResponse::STATUS_UNAVAILABLE => "unavailable",
+        _ => "other",
+    }
 }
 
 /// The once-a-second work: which images and /diagnostics have readers
@@ -483,6 +548,13 @@ impl Status {
         }
         let mut report = diagnostics_report(&shared.state.borrow(), &self.fqn);
         durability_report(&shared.durable.borrow(), self.state_dir.as_deref(), &mut report);
+        if let Some(s) = report.status.first_mut() {
+            let missed = shared.missed.get();
+            s.values.push(kv("outcomes_missed", missed));
+            if missed > 0 {
+                s.level = DiagnosticStatus::WARN;
+            }
+        }
         if let Err(e) = self.diagnostics.publish(report) {
             log::warn!("cannot publish /diagnostics: {e:?}");
         }
@@ -503,12 +575,32 @@ fn on_malformed_outcome(shared: &Shared, e: &impl std::fmt::Debug) {
     }
 }
 
-fn should_log(count: u64) -> bool {
-    count <= 10 || count.is_multiple_of(1000)
-}
-
-fn on_outcome(shared: &Rc<Shared>, outcome: &GraspOutcome) {
-    let result = shared.state.borrow_mut().admit(outcome);
+/// Checks an outcome and queues it for its commit, unless
+/// [`MAX_UNLEARNED`] outcomes wait already; notes holes in its publisher's
+/// numbering first.
+fn on_outcome(shared: &Rc<Shared>, outcome: &GraspOutcome, info: &ros2_client::MessageInfo) {
+    let missed = shared
+        .sequences
+        .borrow_mut()
+        .note(info.publisher_gid(), info.sequence_number());
+    if missed > 0 {
+        let total = shared.missed.get() + missed;
+        shared.missed.set(total);
+        log::warn!(
+            "{missed} outcomes from publisher {:?} never arrived before its sample {} (source \
+             '{}'; {total} in all): learned only if re-sent",
+            info.publisher_gid(),
+            info.sequence_number(),
+            super::state::echo_name(&outcome.source),
+        );
+    }
+    let result = if shared.unlearned() >= MAX_UNLEARNED {
+        let reason = Rejection::Overloaded;
+        shared.state.borrow_mut().refuse(&reason);
+        Err(reason)
+    } else {
+        shared.state.borrow_mut().admit(outcome)
+    };
     match result {
         Ok(record) => shared.submit(Entry::Outcome(record)),
         Err(reason) => {
@@ -523,7 +615,7 @@ fn on_outcome(shared: &Rc<Shared>, outcome: &GraspOutcome) {
             if should_log(n) {
                 log::warn!(
                     "rejected grasp outcome (source '{}', trial {}): {reason} [{} #{n}]",
-                    outcome.source,
+                    super::state::echo_name(&outcome.source),
                     outcome.trial_id,
                     reason.kind()
                 );
@@ -566,6 +658,9 @@ async fn rebuilder(shared: Rc<Shared>, mut jobs: mpsc::UnboundedReceiver<Rebuild
 fn durability_report(d: &Durability, dir: Option<&std::path::Path>, report: &mut DiagnosticArray) {
     if let Some(status) = report.status.first_mut() {
         status.values.push(kv("journal_seq", d.applied));
+        status
+            .values
+            .push(kv("unlearned", d.pending.last_seq().saturating_sub(d.applied)));
         status.values.push(kv("commit_backlog", d.pending.backlog()));
         status.values.push(kv(
             "state_dir",

@@ -13,7 +13,9 @@ mod trial_ids;
 
 pub use durable::Admitted;
 use rejection::echo;
-pub use rejection::{MAX_EXTENT_M, Rejection, check_extents};
+/// A name as echoed in messages and logs: cut to 64 characters.
+pub use rejection::echo as echo_name;
+pub use rejection::{MAX_EXTENT_M, MAX_SOURCE_BYTES, MAX_UNLEARNED, Rejection, check_extents};
 use trial_ids::TrialIds;
 
 use crate::gripper::{OBJECT_DESCRIPTION, selection_map_specs};
@@ -196,6 +198,9 @@ impl FeasibilityState {
     fn check_and_reserve(&mut self, outcome: &GraspOutcome) -> Result<OutcomeRecord, Rejection> {
         if outcome.source.is_empty() {
             return Err(Rejection::EmptySource);
+        }
+        if outcome.source.len() > MAX_SOURCE_BYTES {
+            return Err(Rejection::SourceTooLong(outcome.source.len()));
         }
         let extents = check_extents(&outcome.object_extents)?;
         self.map_index(&outcome.orientation, &outcome.approach)?;

@@ -19,9 +19,14 @@ impl FeasibilityState {
     pub fn admit(&mut self, outcome: &GraspOutcome) -> Result<Admitted, Rejection> {
         let result = self.check_and_reserve(outcome);
         if let Err(r) = &result {
-            *self.counters.rejected.entry(r.kind()).or_default() += 1;
+            self.refuse(r);
         }
         result
+    }
+
+    /// Counts an outcome refused before it was checked ([`Rejection::Overloaded`]).
+    pub fn refuse(&mut self, reason: &Rejection) {
+        *self.counters.rejected.entry(reason.kind()).or_default() += 1;
     }
 
     /// Learns a committed entry and counts it; returns the rebuild jobs it starts.

@@ -7,6 +7,9 @@ pub enum Rejection {
     /// `source` is empty.
     #[error("empty source")]
     EmptySource,
+    /// `source` is longer than [`MAX_SOURCE_BYTES`].
+    #[error("source is {0} bytes long, at most {MAX_SOURCE_BYTES} allowed")]
+    SourceTooLong(usize),
     /// `object_extents` does not hold exactly three values.
     #[error("object_extents must hold 3 values (a_x, a_y, a_z), got {0}")]
     WrongLength(usize),
@@ -74,6 +77,14 @@ pub enum Rejection {
         /// The limit in force.
         limit: usize,
     },
+    /// [`MAX_UNLEARNED`] outcomes wait for their commit or to be learned
+    /// already: this one is dropped unseen (its trial id stays free, so it is
+    /// learned when re-sent).
+    #[error(
+        "dropped: {MAX_UNLEARNED} outcomes wait for their commit or to be learned already (the \
+         node is overloaded); re-send it"
+    )]
+    Overloaded,
 }
 
 impl Rejection {
@@ -81,6 +92,7 @@ impl Rejection {
     pub fn kind(&self) -> &'static str {
         match self {
             Rejection::EmptySource => "empty_source",
+            Rejection::SourceTooLong(_) => "source_too_long",
             Rejection::WrongLength(_) => "wrong_length",
             Rejection::NotFinite { .. } => "not_finite",
             Rejection::NotPositive { .. } => "not_positive",
@@ -90,6 +102,7 @@ impl Rejection {
             Rejection::UnknownApproach { .. } => "unknown_approach",
             Rejection::Duplicate { .. } => "duplicate",
             Rejection::TooManySources { .. } => "too_many_sources",
+            Rejection::Overloaded => "overloaded",
         }
     }
 }
@@ -101,12 +114,32 @@ impl Rejection {
 /// numeric limit ([`crate::core::exemplar::MAX_ABS_ATTRIBUTE`]).
 pub const MAX_EXTENT_M: f64 = 100.0;
 
+/// Longest `source` accepted, in bytes (UTF-8).
+///
+/// The source is stored with every outcome (journal and snapshots) and kept
+/// as a key of the duplicate filter, so an unbounded one is unbounded memory
+/// and disk: 5,000 outcomes with a 64 KiB source grew the state by 407 MB.
+/// A robot or gripper name, even a fully qualified ROS name with a host
+/// prefix, fits in 256 bytes.
+pub const MAX_SOURCE_BYTES: usize = 256;
+
+/// Most outcomes admitted but not learned yet (waiting for their commit, in
+/// it, or committed and waiting to be learned): 100,000, about 3 s of the
+/// highest rate measured (docs/DURABILITY.md) and at most about 60 MB.
+///
+/// The node takes every outcome off the DDS reader as it arrives, before any
+/// long work, so that the reader's bounded history never overwrites an
+/// outcome the publisher already saw acknowledged; this bounds what it holds
+/// instead, and an outcome beyond it is refused as [`Rejection::Overloaded`]
+/// (counted and logged) rather than lost silently.
+pub const MAX_UNLEARNED: u64 = 100_000;
+
 /// Longest name echoed back in a rejection; a hostile multi-megabyte name
 /// would otherwise be copied into every log line and response.
 const ECHO_MAX_CHARS: usize = 64;
 
 /// `s` as echoed in a message: cut to [`ECHO_MAX_CHARS`] characters.
-pub(super) fn echo(s: &str) -> String {
+pub fn echo(s: &str) -> String {
     match s.char_indices().nth(ECHO_MAX_CHARS) {
         Some((end, _)) => format!("{}... ({} bytes)", &s[..end], s.len()),
         None => s.to_owned(),
