@@ -883,6 +883,34 @@ fn read_only_truncated_and_damaged_state_is_refused_and_intact_parts_kept() {
     sh(&format!("mount -o remount,ro {}", ro.display()));
     let log = refused(&ro.join("state"), "read_only");
     assert!(log.to_lowercase().contains("read-only file system"), "{log}");
+    // The offline tools read it all the same.
+    let darling = |args: &[&str], dir: &Path, extra: &[&Path]| {
+        let mut c = Command::new(DARLING);
+        c.args(args).arg(dir);
+        for (flag, p) in ["--out"].iter().zip(extra) {
+            c.arg(flag).arg(p);
+        }
+        let out = c.output().unwrap();
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.status.success(), "darling {args:?}: {text}");
+        text
+    };
+    let text = darling(&["verify", "--state-dir"], &ro.join("state"), &[]);
+    assert!(
+        text.contains(&format!("ok: {entries} journal entries intact")),
+        "{text}"
+    );
+    let export = tmp.path().join("export_ro");
+    darling(&["export", "--state-dir"], &ro.join("state"), &[&export]);
+    let rows = std::fs::read_to_string(export.join("journal.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows as u64, entries + 1, "header and every entry");
     sh(&format!("mount -o remount,rw {}", ro.display()));
     let (_, outcomes, n) = check_restores_exactly(&ro.join("state"));
     assert_eq!((outcomes, n), (2100, entries));
@@ -941,6 +969,49 @@ fn read_only_truncated_and_damaged_state_is_refused_and_intact_parts_kept() {
     );
     let (_, _, n) = check_restores_exactly(&out);
     assert_eq!(n, entries - 4);
+    assert!(msg.contains("darling verify --state-dir"), "no next step: {msg}");
+
+    // A damaged entry that the newest snapshot covers: recover keeps the
+    // snapshot and every entry after it (nothing lost), writing nothing into
+    // the damaged directory (no -shm/-wal left there).
+    let old = copy("damaged_old");
+    let conn = rusqlite::Connection::open(db_file(&old)).unwrap();
+    conn.execute("UPDATE journal SET a_x = a_x * 1.5 WHERE seq = 100", [])
+        .unwrap();
+    drop(conn);
+    let listing = |d: &Path| {
+        let mut names: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        names.sort();
+        names
+    };
+    let (files, bytes) = (listing(&old), digest(&db_file(&old)));
+    let out = tmp.path().join("recovered_old");
+    let text = darling(&["recover", "--state-dir"], &old, &[&out]);
+    assert!(
+        text.contains(&format!(
+            "the snapshot at entry 2000 and the {} entries after it",
+            entries - 2000
+        )) && text.contains("2100 outcomes")
+            && !text.contains("lost entries"),
+        "{text}"
+    );
+    assert_eq!(listing(&old), files, "recover wrote into the damaged directory");
+    assert!(
+        digest(&db_file(&old)) == bytes,
+        "recover changed the damaged file"
+    );
+    let reference = restore(&StateDb::open(&good, &fresh().unwrap().maps_fingerprint()).unwrap()).unwrap();
+    let recovered = restore(&StateDb::open(&out, &fresh().unwrap().maps_fingerprint()).unwrap()).unwrap();
+    assert_eq!(recovered.seq, entries);
+    assert!(
+        fingerprint(&recovered.state, entries) == fingerprint(&reference.state, entries),
+        "the recovered state differs from the intact one"
+    );
+    let text = darling(&["verify", "--state-dir"], &out, &[]);
+    assert!(text.contains("ok: snapshot at entry 2000 intact"), "{text}");
 
     // A damaged snapshot: passed over with a warning; the journal replaces it.
     let snap = copy("snapshot");

@@ -41,7 +41,7 @@ pub enum PersistError {
     /// A journal entry fails its checksum or cannot be decoded.
     #[error(
         "{path}: journal entry {seq} is damaged ({reason}); entries before it are intact. \
-         Refusing to run on it: copy the intact prefix with `darling recover --state-dir DIR --out NEW_DIR`"
+         Refusing to run on it: copy what is intact with `darling recover --state-dir DIR --out NEW_DIR`"
     )]
     CorruptEntry {
         /// The database file.
@@ -65,6 +65,17 @@ pub enum PersistError {
 pub struct StateDb {
     conn: Connection,
     path: PathBuf,
+    /// For [`StateDb::open_copy`]: the private copy, removed after `conn` closes.
+    _scratch: Option<Scratch>,
+}
+
+/// A private directory removed when dropped.
+struct Scratch(PathBuf);
+
+impl Drop for Scratch {
+    fn drop(&mut self) {
+        let _ = std::fs::remove_dir_all(&self.0);
+    }
 }
 
 /// A snapshot row as stored, checked or not.
@@ -101,7 +112,11 @@ impl StateDb {
         probe_writable(dir)?;
         let path = dir.join(DB_FILE);
         let conn = Connection::open(&path).map_err(sql(&path, "cannot open"))?;
-        let db = Self { conn, path };
+        let db = Self {
+            conn,
+            path,
+            _scratch: None,
+        };
         // BEGIN IMMEDIATE takes the write lock now and, in exclusive mode, keeps it.
         db.conn
             .execute_batch(&format!(
@@ -129,11 +144,70 @@ impl StateDb {
         }
         let conn = Connection::open_with_flags(&path, OpenFlags::SQLITE_OPEN_READ_ONLY)
             .map_err(sql(&path, "cannot open"))?;
-        let db = Self { conn, path };
+        let db = Self {
+            conn,
+            path,
+            _scratch: None,
+        };
         if let Some(maps) = maps {
             db.check_meta(maps, false)?;
         }
         Ok(db)
+    }
+
+    /// Opens a private copy of the database in `dir` (and of its write-ahead
+    /// log, whose committed transactions it holds), writing nothing into
+    /// `dir`: for a read-only or failing medium and for `darling recover`.
+    ///
+    /// SQLite cannot open a WAL database read-only in a directory where it
+    /// cannot create the `-shm` index, and where it can, it leaves `-shm`
+    /// and `-wal` files behind, so the copy is the way to read without
+    /// writing. The copy goes away when the returned handle is dropped.
+    /// Errors name the source file.
+    pub fn open_copy(dir: &Path, maps: &str) -> Result<Self, PersistError> {
+        let source = dir.join(DB_FILE);
+        if !source.is_file() {
+            return Err(PersistError::Incompatible {
+                reason: "no state database here".into(),
+                path: source,
+            });
+        }
+        let scratch = Scratch(scratch_dir());
+        std::fs::create_dir_all(&scratch.0).map_err(|e| PersistError::Dir {
+            path: scratch.0.clone(),
+            source: e,
+        })?;
+        let copy = scratch.0.join(DB_FILE);
+        let copy_file = |from: &Path, to: &Path| {
+            std::fs::copy(from, to).map_err(|e| PersistError::Dir {
+                path: from.to_owned(),
+                source: e,
+            })
+        };
+        copy_file(&source, &copy)?;
+        let wal = dir.join(format!("{DB_FILE}-wal"));
+        if wal.is_file() {
+            copy_file(&wal, &scratch.0.join(format!("{DB_FILE}-wal")))?;
+        }
+        let conn = Connection::open_with_flags(&copy, OpenFlags::SQLITE_OPEN_READ_WRITE)
+            .map_err(sql(&source, "cannot open"))?;
+        let db = Self {
+            conn,
+            path: source,
+            _scratch: Some(scratch),
+        };
+        db.check_meta(maps, false)?;
+        Ok(db)
+    }
+
+    /// Lowest sequence number in the journal (`None` when it is empty). A
+    /// recovered state's journal may start after 1: its newest snapshot
+    /// stands for the entries before.
+    pub fn first_seq(&self) -> Result<Option<u64>, PersistError> {
+        self.conn
+            .query_row("SELECT MIN(seq) FROM journal", [], |r| r.get::<_, Option<i64>>(0))
+            .map(|s| s.map(|s| s as u64))
+            .map_err(self.err("cannot read the journal"))
     }
 
     /// The database file.
@@ -370,6 +444,14 @@ impl StateDb {
         }
         Ok(None)
     }
+}
+
+/// A new directory path under the system's temporary directory.
+fn scratch_dir() -> PathBuf {
+    let nanos = std::time::SystemTime::now()
+        .duration_since(std::time::UNIX_EPOCH)
+        .map_or(0, |d| d.subsec_nanos());
+    std::env::temp_dir().join(format!("darling-state-{}-{nanos}", std::process::id()))
 }
 
 /// Names a read-only or full directory plainly, before SQLite's own

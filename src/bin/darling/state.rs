@@ -6,8 +6,8 @@ use std::path::{Path, PathBuf};
 use anyhow::{Context, anyhow, bail};
 use clap::Args;
 use darling_grasp::persist::entry::{params_text, parse_params};
-use darling_grasp::persist::{Entry, OutcomeRecord, StateDb};
-use darling_grasp::ros::feasibility::restore::{fresh, replay_journal, restore};
+use darling_grasp::persist::{Entry, OutcomeRecord, PersistError, StateDb};
+use darling_grasp::ros::feasibility::restore::{Restored, fresh, replay_journal, restore};
 use darling_grasp::ros::feasibility::state::FeasibilityState;
 
 /// Entries committed per transaction by `import` and `recover`.
@@ -41,10 +41,12 @@ pub struct ImportArgs {
 /// `darling recover`.
 #[derive(Debug, Args)]
 pub struct RecoverArgs {
-    /// A damaged state directory (read only).
+    /// A damaged state directory; nothing is written into it (it may be read-only).
     #[arg(long)]
     state_dir: PathBuf,
-    /// A new state directory that gets every entry before the first damaged one.
+    /// A new state directory that gets what is intact: the newest intact
+    /// snapshot and the journal after it, or the journal up to its first
+    /// damaged entry when that holds more.
     #[arg(long)]
     out: PathBuf,
 }
@@ -61,9 +63,25 @@ fn maps() -> anyhow::Result<String> {
     Ok(fresh()?.maps_fingerprint())
 }
 
+/// Opens a state for reading: in place (taking it exclusively, so a running
+/// node is refused), or, when the directory cannot be written (a read-only
+/// mount of a failing disk), through a private copy that writes nothing there.
+fn open_for_reading(dir: &Path) -> anyhow::Result<StateDb> {
+    match StateDb::open(dir, &maps()?) {
+        Err(PersistError::Dir { .. }) if dir.join(darling_grasp::persist::db::DB_FILE).is_file() => {
+            eprintln!(
+                "darling: {} cannot be written; reading a private copy of its database",
+                dir.display()
+            );
+            Ok(StateDb::open_copy(dir, &maps()?)?)
+        }
+        other => Ok(other?),
+    }
+}
+
 /// Writes every map's exemplars (from the restored state) and the whole journal as CSV.
 pub fn export(args: &ExportArgs) -> anyhow::Result<()> {
-    let db = StateDb::open(&args.state_dir, &maps()?)?;
+    let db = open_for_reading(&args.state_dir)?;
     let restored = restore(&db)?;
     std::fs::create_dir_all(&args.out).with_context(|| format!("cannot create {}", args.out.display()))?;
     write_exemplars(&restored.state, &args.out)?;
@@ -71,7 +89,8 @@ pub fn export(args: &ExportArgs) -> anyhow::Result<()> {
     let mut w = csv::Writer::from_path(&path).with_context(|| format!("cannot write {}", path.display()))?;
     w.write_record(JOURNAL_HEADER)?;
     let mut werr = None;
-    db.for_each_entry(0, |seq, entry| {
+    let first = db.first_seq()?.unwrap_or(1);
+    db.for_each_entry(first - 1, |seq, entry| {
         if werr.is_none()
             && let Err(e) = w.write_record(journal_row(seq, &entry))
         {
@@ -247,42 +266,128 @@ pub fn import(args: &ImportArgs) -> anyhow::Result<()> {
     Ok(())
 }
 
-/// Copies every intact entry, up to the first damaged one, into a new state directory.
+/// Copies what is intact into a new state directory, writing nothing into
+/// the damaged one: the newest intact snapshot and the intact journal after
+/// it, or, when it holds more (no intact snapshot, or damage only after
+/// it), every journal entry before the first damaged one.
 pub fn recover(args: &RecoverArgs) -> anyhow::Result<()> {
-    let source = StateDb::open_read_only(&args.state_dir, Some(&maps()?))?;
+    let source = StateDb::open_copy(&args.state_dir, &maps()?)?;
+    let (prefix, prefix_state, prefix_stop) = intact_run(&source, 0, fresh()?);
+    let snapshot = source.first_snapshot(|stored| {
+        let s = stored.snapshot.ok()?;
+        FeasibilityState::from_snapshot(&s)
+            .ok()
+            .map(|state| (s.seq, state))
+    })?;
+    let mut db = empty_target(&args.out)?;
+    let (base, entries, mut state, stop) = match snapshot {
+        Some((seq, state)) if seq > prefix.len() as u64 => {
+            // Kept too, so `verify` can replay the journal from it.
+            db.save_snapshot(&state.snapshot(seq))?;
+            let (after, state, stop) = intact_run(&source, seq, state);
+            (seq, after, state, stop)
+        }
+        _ => (0, prefix, prefix_state, prefix_stop),
+    };
+    let last = base + entries.len() as u64;
+    for chunk in entries.chunks(BATCH) {
+        db.append(chunk)?;
+    }
+    db.save_snapshot(&state.snapshot(last))?;
+    state.rebuild_all_now();
+    let kept = if base > 0 {
+        format!(
+            "the snapshot at entry {base} and the {} entries after it",
+            entries.len()
+        )
+    } else {
+        format!("entries 1..={last}")
+    };
+    let lost = match (stop, source.last_seq()?) {
+        (Some(why), end) => format!("; lost entries {}..={end}: {why}", last + 1),
+        (None, _) => String::new(),
+    };
+    eprintln!(
+        "darling: recovered {kept} ({} outcomes, up to entry {last}) into {}{lost}. Next: check \
+         it with `darling verify --state-dir {}`, then run the node on it (state_dir:={}); the \
+         damaged directory was not changed",
+        state.counters.accepted,
+        args.out.display(),
+        args.out.display(),
+        args.out.display(),
+    );
+    Ok(())
+}
+
+/// The intact journal entries after `after`, replayed into `state`, up to
+/// the first damaged or missing one (whose reason is returned).
+fn intact_run(
+    db: &StateDb,
+    after: u64,
+    mut state: FeasibilityState,
+) -> (Vec<(u64, Entry)>, FeasibilityState, Option<String>) {
     let mut entries = Vec::new();
-    let mut state = fresh()?;
-    let stopped = source
-        .for_each_entry(0, |seq, entry| {
+    let stopped = db
+        .for_each_entry(after, |seq, entry| {
             state.replay(&entry)?;
             entries.push((seq, entry));
             Ok(())
         })
-        .err();
-    let mut db = empty_target(&args.out)?;
-    for chunk in entries.chunks(BATCH) {
-        db.append(chunk)?;
-    }
-    db.save_snapshot(&state.snapshot(entries.len() as u64))?;
-    match stopped {
-        Some(e) => eprintln!(
-            "darling: recovered entries 1..={} into {}; stopped at: {e}",
-            entries.len(),
-            args.out.display()
+        .err()
+        .map(|e| match e {
+            PersistError::CorruptEntry { seq, reason, .. } => format!("entry {seq} is damaged ({reason})"),
+            other => other.to_string(),
+        });
+    (entries, state, stopped)
+}
+
+/// [`verify`] of a recovered state, whose journal starts at `first` after a
+/// snapshot at `first - 1` that stands for the entries before: that
+/// snapshot and the journal after it, replayed, must equal the restore.
+fn verify_from_snapshot(db: &StateDb, restored: &Restored, first: u64) -> anyhow::Result<()> {
+    let base = db.first_snapshot(|stored| {
+        (stored.seq == first - 1).then(|| stored.snapshot.and_then(|s| FeasibilityState::from_snapshot(&s)))
+    })?;
+    let mut reference = match base {
+        Some(Ok(state)) => state,
+        Some(Err(reason)) => bail!(
+            "{}: the snapshot at entry {} that stands for the journal before {first} is damaged \
+             ({reason}); recover what is intact with `darling recover`",
+            db.path().display(),
+            first - 1
         ),
-        None => eprintln!(
-            "darling: the journal is intact; copied all {} entries into {}",
-            entries.len(),
-            args.out.display()
+        None => bail!(
+            "{}: the journal starts at entry {first} but no snapshot holds entry {}",
+            db.path().display(),
+            first - 1
         ),
+    };
+    let n = first - 1 + db.for_each_entry(first - 1, |_, e| reference.replay(&e))?;
+    reference.rebuild_all_now();
+    if n != restored.seq || restored.state.snapshot(n).encode() != reference.snapshot(n).encode() {
+        bail!(
+            "{}: the restored state differs from the snapshot at entry {} and the journal after it",
+            db.path().display(),
+            first - 1
+        );
     }
+    println!(
+        "ok: snapshot at entry {} intact and the {} journal entries after it intact, {} outcomes; \
+         restore equals their replay (entries before {first} are held by the snapshot only)",
+        first - 1,
+        n - (first - 1),
+        reference.counters.accepted
+    );
     Ok(())
 }
 
 /// Checks the whole journal and that restoring equals replaying it, bit for bit.
 pub fn verify(args: &VerifyArgs) -> anyhow::Result<()> {
-    let db = StateDb::open(&args.state_dir, &maps()?)?;
+    let db = open_for_reading(&args.state_dir)?;
     let restored = restore(&db)?;
+    if let Some(first) = db.first_seq()?.filter(|&f| f > 1) {
+        return verify_from_snapshot(&db, &restored, first);
+    }
     let (reference, n) = replay_journal(&db)?;
     let same_trees = restored
         .state
