@@ -27,6 +27,8 @@ if [[ -z "${DARLING_TEST_IN_NETNS:-}" ]]; then
   # The fault tests stream 2,000 outcomes/s into the optimised node.
   cargo build --release --bin feasibility_node
   cargo test --all-features --no-run
+  # The vendored RustDDS's own unit tests (its Cargo.lock pins their dev-dependencies).
+  (cd vendor/rustdds && CARGO_TARGET_DIR="$repo/target/rustdds" cargo test --lib --no-run)
   export DARLING_TEST_IN_NETNS=1
   exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && exec "$0"' "${BASH_SOURCE[0]}"
 fi
@@ -36,6 +38,10 @@ export ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST RMW_IMPLEMENTATION=rmw_fastrtps_c
 XDG_DATA_HOME="$(mktemp -d)"
 export XDG_DATA_HOME
 trap 'rm -rf "$XDG_DATA_HOME"' EXIT
+echo "test: vendored RustDDS unit tests" >&2
+# In a namespace of their own: their multicast tests need a multicast route.
+unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && ip route add 224.0.0.0/4 dev lo &&
+  cd vendor/rustdds && CARGO_TARGET_DIR="$0/target/rustdds" cargo test --offline --lib -q -- --test-threads 2' "$repo"
 echo "test: Rust tests" >&2
 cargo test --offline --all-features -- --test-threads 2
 echo "test: rclpy suite" >&2
