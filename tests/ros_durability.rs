@@ -636,6 +636,119 @@ fn a_clean_stop_commits_what_waits_for_the_commit_interval() {
     });
 }
 
+/// The node's resident memory in KiB.
+fn rss_kib(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .expect("VmRSS")
+}
+
+/// Oversized outcomes cost bounded memory: 10,000 of them (half with
+/// 10,000 extents, half with a 64 KiB source, 80 KB and 64 KB each, 720 MB
+/// in all) are each refused and counted, and leave the node's RSS within
+/// twice its idle value (the DDS history of a topic is capped at 8 MiB of
+/// payload; it held 10,000 samples whatever their size).
+#[test]
+fn oversized_outcomes_are_refused_and_counted_in_bounded_memory() {
+    if !isolated("oversized_outcomes_are_refused_and_counted_in_bounded_memory") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let seen = Rc::new(Seen::default());
+        let mut t = TestNode::new(92);
+        let topic = t
+            .node
+            .create_topic(
+                &Name::parse("/grasp_outcomes").expect("topic"),
+                GraspOutcome::type_name(),
+                &qos::outcomes(),
+            )
+            .expect("topic");
+        let publisher: Publisher<GraspOutcome> = t
+            .node
+            .create_publisher(
+                &topic,
+                Some(qos::outcomes().history(ros2_client::qos::History::KeepLast { depth: 64 })),
+            )
+            .expect("publisher");
+        let rejected = Rc::new(Cell::new(0u64));
+        {
+            // Follow the node's rejection count on /diagnostics.
+            let t2 = t
+                .node
+                .create_topic(
+                    &Name::parse("/diagnostics").expect("topic"),
+                    DiagnosticArray::type_name(),
+                    &qos::status(),
+                )
+                .expect("topic");
+            let sub = t
+                .node
+                .create_subscription::<DiagnosticArray>(&t2, Some(qos::status()))
+                .expect("subscription");
+            let (rejected, seen) = (Rc::clone(&rejected), Rc::clone(&seen));
+            tokio::task::spawn_local(async move {
+                let mut stream = Box::pin(sub.async_stream());
+                while let Some(Ok((msg, _))) = stream.next().await {
+                    if let Some(v) = msg
+                        .status
+                        .first()
+                        .and_then(|s| s.values.iter().find(|kv| kv.key == "outcomes_rejected"))
+                        .and_then(|kv| kv.value.parse::<u64>().ok())
+                    {
+                        rejected.set(v);
+                        seen.diag_at.set(Some(Instant::now()));
+                    }
+                }
+            });
+        }
+        let node = Rc::new(t.node);
+        let mut learner = Learner::start_fast(92, &state, tmp.path().join("oversized.log"));
+        let pid = learner.child.id();
+        until("the node's /diagnostics", Duration::from_secs(30), || learner.log(), || {
+            seen.diag_at.get().is_some()
+        })
+        .await;
+        tokio::time::timeout(Duration::from_secs(30), publisher.wait_for_subscription(&node))
+            .await
+            .expect("the node's outcome reader");
+        tokio::time::sleep(Duration::from_secs(2)).await;
+        let idle = rss_kib(pid);
+        let n = 10_000u64;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for id in 1..=n {
+            let mut o = outcome(&mut rng, "big", id);
+            if id % 2 == 0 {
+                o.object_extents = vec![0.01; 10_000];
+            } else {
+                o.source = "s".repeat(64 * 1024);
+            }
+            publish_patiently(&publisher, o).await.expect("publish");
+        }
+        until(
+            "every oversized outcome counted",
+            Duration::from_secs(120),
+            || format!("{} of {n} rejected\n{}", rejected.get(), learner.log()),
+            || rejected.get() >= n,
+        )
+        .await;
+        let after = rss_kib(pid);
+        eprintln!("oversized: RSS idle {idle} KiB, after {n} oversized outcomes {after} KiB");
+        assert_eq!(rejected.get(), n, "each refused exactly once");
+        assert!(after <= 2 * idle, "RSS {after} KiB after, {idle} KiB idle");
+        let log = learner.log();
+        assert!(log.contains("source_too_long") && log.contains("wrong_length"), "{log}");
+        assert_eq!(learner.interrupt(), Some(0), "{log}");
+    });
+}
+
 /// Stops every thread of process `pid` as `strace -p` does (ptrace seize
 /// and interrupt, which interrupts each blocking system call with EINTR),
 /// holds it for `hold`, then lets it go.
