@@ -636,6 +636,71 @@ fn a_clean_stop_commits_what_waits_for_the_commit_interval() {
     });
 }
 
+/// Two publishers as fast as they can for a few seconds (a short run of
+/// `scripts/overload.sh`): the node takes every outcome off its reader
+/// before learning, so every acknowledged outcome is journaled, once.
+#[test]
+fn two_publishers_flat_out_lose_nothing() {
+    if !isolated("two_publishers_flat_out_lose_nothing") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let seen = Rc::new(Seen::default());
+        let mut diag = TestNode::new(93);
+        diag.follow_diagnostics(Rc::clone(&seen));
+        let mut learner = Learner::start_fast(93, &state, tmp.path().join("flat_out.log"));
+        let sent = Rc::new(Cell::new(0u64));
+        let mut nodes = Vec::new();
+        let mut tasks = Vec::new();
+        for (k, source) in ["fast_a", "fast_b"].into_iter().enumerate() {
+            let mut t = TestNode::new(93);
+            let publisher = t.publisher();
+            let node = Rc::new(t.node);
+            tokio::time::timeout(Duration::from_secs(30), publisher.wait_for_subscription(&node))
+                .await
+                .expect("the node's outcome reader");
+            let sent = Rc::clone(&sent);
+            tasks.push(tokio::task::spawn_local(async move {
+                let mut rng = ChaCha8Rng::seed_from_u64(k as u64);
+                let start = Instant::now();
+                let mut id = 0;
+                while start.elapsed() < Duration::from_secs(5) {
+                    for _ in 0..200 {
+                        id += 1;
+                        publish_patiently(&publisher, outcome(&mut rng, source, id))
+                            .await
+                            .expect("publish");
+                    }
+                    sent.set(sent.get() + 200);
+                    tokio::task::yield_now().await;
+                }
+                publisher
+            }));
+            nodes.push((node, t._context));
+        }
+        let mut publishers = Vec::new();
+        for t in tasks {
+            publishers.push(t.await.expect("publisher task"));
+        }
+        until(
+            "every sent outcome acknowledged",
+            Duration::from_secs(120),
+            || format!("{} acknowledged of {} sent\n{}", seen.acked.get(), sent.get(), learner.log()),
+            || seen.acked.get() >= sent.get(),
+        )
+        .await;
+        assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
+        let (_, outcomes, _) = check_restores_exactly(&state);
+        eprintln!("flat out: {} sent by two publishers in 5 s, {outcomes} journaled", sent.get());
+        assert_eq!(outcomes, sent.get(), "sent = journaled");
+        let log = learner.log();
+        assert!(!log.contains("never arrived") && !log.contains("overloaded"), "{log}");
+        drop(publishers);
+    });
+}
+
 /// The node's resident memory in KiB.
 fn rss_kib(pid: u32) -> u64 {
     std::fs::read_to_string(format!("/proc/{pid}/status"))
