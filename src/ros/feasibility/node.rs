@@ -185,7 +185,7 @@ impl Shared {
                 "parameters changed ({}); relabelling every map in the background once journaled",
                 checked
                     .iter()
-                    .map(|(n, v)| format!("{n}={v:?}"))
+                    .map(|(n, v)| format!("{n}={}", crate::ros::param_store::display_value(v)))
                     .collect::<Vec<_>>()
                     .join(", "),
             );
@@ -338,7 +338,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         images,
     } = Endpoints::create(&mut node, &setup, &store, state.maps())?;
 
-    let param_server = ParamServer::new(&mut node, &context)?;
+    let param_server = ParamServer::new(&mut node)?;
     runtime::spawn_spinner(&mut node)?;
 
     let (jobs_tx, jobs_rx) = mpsc::unbounded_channel();
@@ -520,6 +520,7 @@ fn refusal_kind(status: u8) -> &'static str {
         GraspFeasibilityResponse::STATUS_UNKNOWN_ORIENTATION => "unknown_orientation",
         GraspFeasibilityResponse::STATUS_UNKNOWN_APPROACH => "unknown_approach",
         GraspFeasibilityResponse::STATUS_UNAVAILABLE => "unavailable",
+        GraspFeasibilityResponse::STATUS_UNKNOWN_MODE => "unknown_mode",
         _ => "other",
     }
 }
