@@ -134,7 +134,9 @@ def test_sim_time_follows_a_clock_publisher(rclpy_node, ros_env, tmp_path):
         # Every stamp after the first clock message is simulated time, far from the wall clock.
         later = [s for s in stamps if s > 0]
         assert len(later) >= 50, (len(stamps), gripper.text())
-        assert later and all(1000.0 <= s <= t for s in later), ([s for s in later if not 1000.0 <= s <= t][:5], t)
+        # t is a float sum; a stamp carries it to the nanosecond.
+        outside = [s for s in later if not 1000.0 <= s <= t + 1e-6]
+        assert not outside, (outside[:5], t)
         info = rclpy_node.get_subscriptions_info_by_topic("/clock")
         ours = [i for i in info if i.node_namespace == "/sim"]
         assert {i.node_name for i in ours} == {"feasibility_node", "gripper_sim"}, info
