@@ -373,7 +373,7 @@ impl NeighbourIndex {
     /// At most `SORTED_MAX` neighbours (more are cut to that).
     pub(crate) fn nearest_shared(
         &self,
-        points: &impl Points,
+        _points: &impl Points,
         query: &[f64],
         m: usize,
         out: &mut Vec<Neighbour>,
@@ -385,7 +385,12 @@ impl NeighbourIndex {
             return;
         }
         offsets.fill(0.0);
-        self.search_dims(points, query, offsets, &mut Best::Sorted(out, m));
+        let mut best = Sorted {
+            kept: out,
+            m,
+            bound: f64::INFINITY,
+        };
+        self.search_dims(query, offsets, &mut best);
     }
 
     /// [`Self::search`] from the root, with the distance unrolled for the
