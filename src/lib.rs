@@ -6,7 +6,7 @@
 //!
 //! # Layout
 //!
-//! - [`core`](crate::core) — the pure learner: exemplars, density-adaptive forgetting
+//! - [`core`] — the pure learner: exemplars, density-adaptive forgetting
 //!   ([`ExemplarStore`](crate::core::ExemplarStore)), the DARLING tree, predictions with p− / p+,
 //!   and validated parameters ([`LearnerParams`](crate::core::LearnerParams) checks into
 //!   [`LearnerValidParams`](crate::core::LearnerValidParams) once). No I/O, no threads, no clocks.

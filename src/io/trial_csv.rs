@@ -7,7 +7,7 @@
 //! whole instead of being half-learned.
 //!
 //! A file is read into memory whole. Plain numeric files (printable ASCII, no
-//! quotes) are split by hand ([`super::plain`]), a fifth of the time the
+//! quotes) are split by hand (`io::plain`), a fifth of the time the
 //! general CSV reader takes per row; anything else, and every file with a
 //! problem, goes through the general reader, which gives the same values and
 //! names the problem.

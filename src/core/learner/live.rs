@@ -6,7 +6,7 @@
 //! improved variant answers from the forgetting-filtered store itself, which
 //! every observation updates at once: the `answer_neighbours` stored
 //! exemplars nearest the query (during a change episode only the new ones
-//! among them, see [`ExemplarStore::nearest_outcomes`]) are the evidence,
+//! among them, see `ExemplarStore::nearest_outcomes`) are the evidence,
 //! and everything in the answer is read from that one evidence:
 //!
 //! - `successes` of `support` exemplars, the interval of eq. 2 over them;

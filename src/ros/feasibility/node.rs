@@ -14,7 +14,7 @@
 //! for at most a few observations' forgetting, and the outcome reader's
 //! bounded history is emptied as fast as outcomes arrive: what waits, waits
 //! in the node's own bounded, counted queues
-//! ([`MAX_UNLEARNED`](super::state::MAX_UNLEARNED)). Images and /diagnostics
+//! ([`super::state::MAX_UNLEARNED`]). Images and /diagnostics
 //! go out only while a reader is matched ([`crate::ros::readers`] says why).
 //! Once a second the loop checks that the DDS threads still run
 //! ([`runtime::participant_stopped`]) and stops with an error if not.

@@ -138,7 +138,7 @@ pub const MAX_UNLEARNED: u64 = 100_000;
 /// would otherwise be copied into every log line and response.
 const ECHO_MAX_CHARS: usize = 64;
 
-/// `s` as echoed in a message: cut to [`ECHO_MAX_CHARS`] characters.
+/// `s` as echoed in a message: cut to `ECHO_MAX_CHARS` characters.
 pub fn echo(s: &str) -> String {
     match s.char_indices().nth(ECHO_MAX_CHARS) {
         Some((end, _)) => format!("{}... ({} bytes)", &s[..end], s.len()),
