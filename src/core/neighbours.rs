@@ -373,6 +373,7 @@ impl NeighbourIndex {
     /// At most `SORTED_MAX` neighbours (more are cut to that).
     pub(crate) fn nearest_shared(
         &self,
+        _points: &impl Points,
         query: &[f64],
         m: usize,
         out: &mut Vec<Neighbour>,
