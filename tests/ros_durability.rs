@@ -247,6 +247,8 @@ struct Seen {
     answer_at: Cell<Option<Instant>>,
     /// Calls answered / made.
     calls: Cell<(u64, u64)>,
+    /// Latest `outcomes_rejected` the node reported on /diagnostics.
+    rejected: Cell<u64>,
     /// Stop publishing new outcomes.
     pause: Cell<bool>,
     stop: Cell<bool>,
@@ -267,6 +269,10 @@ impl TestNode {
     }
 
     fn publisher(&mut self) -> Publisher<GraspOutcome> {
+        self.publisher_with(qos::outcome_publisher())
+    }
+
+    fn publisher_with(&mut self, profile: ros2_client::QosProfile) -> Publisher<GraspOutcome> {
         let t = self
             .node
             .create_topic(
@@ -275,9 +281,7 @@ impl TestNode {
                 &qos::outcomes(),
             )
             .expect("topic");
-        self.node
-            .create_publisher(&t, Some(qos::outcome_publisher()))
-            .expect("publisher")
+        self.node.create_publisher(&t, Some(profile)).expect("publisher")
     }
 
     fn client(&mut self) -> Client<GraspFeasibilityRequest, GraspFeasibilityResponse> {
@@ -310,12 +314,16 @@ impl TestNode {
             let mut stream = Box::pin(sub.async_stream());
             while let Some(r) = stream.next().await {
                 let Ok((msg, _)) = r else { continue };
-                let accepted = msg
-                    .status
-                    .first()
-                    .and_then(|s| s.values.iter().find(|kv| kv.key == "outcomes_accepted"))
-                    .and_then(|kv| kv.value.parse::<u64>().ok());
-                if let Some(a) = accepted {
+                let value = |key: &str| {
+                    msg.status
+                        .first()
+                        .and_then(|s| s.values.iter().find(|kv| kv.key == key))
+                        .and_then(|kv| kv.value.parse::<u64>().ok())
+                };
+                if let Some(r) = value("outcomes_rejected") {
+                    seen.rejected.set(r);
+                }
+                if let Some(a) = value("outcomes_accepted") {
                     seen.acked.set(seen.acked.get().max(a));
                     seen.diag_at.set(Some(Instant::now()));
                 }
@@ -776,52 +784,10 @@ fn oversized_outcomes_are_refused_and_counted_in_bounded_memory() {
     run_local(async {
         let seen = Rc::new(Seen::default());
         let mut t = TestNode::new(92);
-        let topic = t
-            .node
-            .create_topic(
-                &Name::parse("/grasp_outcomes").expect("topic"),
-                GraspOutcome::type_name(),
-                &qos::outcomes(),
-            )
-            .expect("topic");
-        let publisher: Publisher<GraspOutcome> = t
-            .node
-            .create_publisher(
-                &topic,
-                Some(qos::outcomes().history(ros2_client::qos::History::KeepLast { depth: 64 })),
-            )
-            .expect("publisher");
-        let rejected = Rc::new(Cell::new(0u64));
-        {
-            // Follow the node's rejection count on /diagnostics.
-            let t2 = t
-                .node
-                .create_topic(
-                    &Name::parse("/diagnostics").expect("topic"),
-                    DiagnosticArray::type_name(),
-                    &qos::status(),
-                )
-                .expect("topic");
-            let sub = t
-                .node
-                .create_subscription::<DiagnosticArray>(&t2, Some(qos::status()))
-                .expect("subscription");
-            let (rejected, seen) = (Rc::clone(&rejected), Rc::clone(&seen));
-            tokio::task::spawn_local(async move {
-                let mut stream = Box::pin(sub.async_stream());
-                while let Some(Ok((msg, _))) = stream.next().await {
-                    if let Some(v) = msg
-                        .status
-                        .first()
-                        .and_then(|s| s.values.iter().find(|kv| kv.key == "outcomes_rejected"))
-                        .and_then(|kv| kv.value.parse::<u64>().ok())
-                    {
-                        rejected.set(v);
-                        seen.diag_at.set(Some(Instant::now()));
-                    }
-                }
-            });
-        }
+        let publisher =
+            t.publisher_with(qos::outcomes().history(ros2_client::qos::History::KeepLast { depth: 64 }));
+        t.follow_diagnostics(Rc::clone(&seen));
+        let rejected = || seen.rejected.get();
         let node = Rc::new(t.node);
         let mut learner = Learner::start_fast(92, &state, tmp.path().join("oversized.log"));
         let pid = learner.child.id();
@@ -851,13 +817,13 @@ fn oversized_outcomes_are_refused_and_counted_in_bounded_memory() {
         until(
             "every oversized outcome counted",
             Duration::from_secs(120),
-            || format!("{} of {n} rejected\n{}", rejected.get(), learner.log()),
-            || rejected.get() >= n,
+            || format!("{} of {n} rejected\n{}", rejected(), learner.log()),
+            || rejected() >= n,
         )
         .await;
         let after = rss_kib(pid);
         eprintln!("oversized: RSS idle {idle} KiB, after {n} oversized outcomes {after} KiB");
-        assert_eq!(rejected.get(), n, "each refused exactly once");
+        assert_eq!(rejected(), n, "each refused exactly once");
         assert!(after <= 2 * idle, "RSS {after} KiB after, {idle} KiB idle");
         let log = learner.log();
         assert!(

@@ -190,8 +190,15 @@ fn to_raw(r: Result<(), String>) -> raw::SetParametersResult {
 }
 
 fn ok<T, E: std::fmt::Debug>(r: Result<T, E>) -> Option<T> {
-    r.map_err(|e| log::warn!("bad parameter service request: {e:?}"))
-        .ok()
+    thread_local! {
+        static REFUSED: super::service_util::RefusalLog = super::service_util::RefusalLog::default();
+    }
+    r.map_err(|e| {
+        if let Some(n) = REFUSED.with(|l| l.note("malformed")) {
+            log::warn!("bad parameter service request (#{n}): {e:?}");
+        }
+    })
+    .ok()
 }
 
 fn log_err<E: std::fmt::Debug>(r: Result<(), E>) {
