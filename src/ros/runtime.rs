@@ -237,16 +237,15 @@ pub const STALL_LIMIT: Duration = Duration::from_secs(6);
 /// (exit code 1) lets a supervisor restart the node.
 pub async fn dds_stopped(
     running: impl Fn() -> bool,
+    stood_still: impl Fn() -> Duration,
     period: Duration,
     stall_limit: Duration,
 ) -> anyhow::Error {
     let mut tick = tokio::time::interval(period);
     tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-    let mut last = std::time::Instant::now();
     loop {
         tick.tick().await;
-        let stood_still = last.elapsed();
-        last = std::time::Instant::now();
+        let stood_still = stood_still();
         if !running() {
             return anyhow!(
                 "the DDS participant's event loop stopped: this node can no longer send or \
@@ -265,14 +264,47 @@ pub async fn dds_stopped(
     }
 }
 
-/// [`dds_stopped`] for the participant of `context`.
+/// [`dds_stopped`] for the participant of `context`, with the process's
+/// stops measured by [`stall_watch`].
 pub fn participant_stopped(context: &Context) -> impl Future<Output = anyhow::Error> + use<> {
     let participant = context.domain_participant().clone();
+    let longest = stall_watch(LIVENESS_PERIOD);
     dds_stopped(
         move || participant.background_threads_running(),
+        move || Duration::from_millis(longest.swap(0, std::sync::atomic::Ordering::Relaxed)),
         LIVENESS_PERIOD,
         STALL_LIMIT,
     )
+}
+
+/// The longest the whole process stood still since last read (in ms): a
+/// thread of its own sleeps `period` at a time and notes how much longer
+/// each sleep took. A SIGSTOP or a debugger stops it with every other
+/// thread; a busy or blocked node loop does not, so load is not taken for
+/// a stop (the node's loop, measured instead, once lagged 7.7 s on a
+/// loaded machine). The thread ends once the returned handle is dropped.
+pub fn stall_watch(period: Duration) -> std::sync::Arc<std::sync::atomic::AtomicU64> {
+    use std::sync::atomic::{AtomicU64, Ordering};
+    let longest = std::sync::Arc::new(AtomicU64::new(0));
+    let noted = std::sync::Arc::downgrade(&longest);
+    let spawned = std::thread::Builder::new()
+        .name("stall watch".into())
+        .spawn(move || {
+            loop {
+                let start = std::time::Instant::now();
+                std::thread::sleep(period);
+                let Some(longest) = noted.upgrade() else { break };
+                let over = start.elapsed().saturating_sub(period);
+                longest.fetch_max(
+                    u64::try_from(over.as_millis()).unwrap_or(u64::MAX),
+                    Ordering::Relaxed,
+                );
+            }
+        });
+    if let Err(e) = spawned {
+        log::warn!("cannot start the stall watch (long stops go unnoticed): {e}");
+    }
+    longest
 }
 
 /// Help text shared by both nodes' `--help`.
@@ -391,6 +423,7 @@ mod tests {
                     counted.set(counted.get() + 1);
                     probe.get()
                 },
+                || Duration::ZERO,
                 Duration::from_millis(5),
                 Duration::from_secs(3600),
             );
@@ -413,14 +446,13 @@ mod tests {
             // A stop of the whole thread longer than the limit is reported too.
             let checks = Rc::new(Cell::new(0u32));
             let counted = Rc::clone(&checks);
+            let stood = Rc::clone(&checks);
             let watch = dds_stopped(
                 move || {
                     counted.set(counted.get() + 1);
-                    if counted.get() == 10 {
-                        std::thread::sleep(Duration::from_millis(300));
-                    }
                     true
                 },
+                move || Duration::from_millis(if stood.get() == 9 { 300 } else { 0 }),
                 Duration::from_millis(5),
                 Duration::from_millis(200),
             );
@@ -428,7 +460,7 @@ mod tests {
                 .await
                 .expect("a stall is reported");
             assert!(err.to_string().contains("stood still"), "{err}");
-            assert!(checks.get() >= 11, "reported before the stall: {}", checks.get());
+            assert_eq!(checks.get(), 10, "reported at the stall, not before");
         });
     }
 }
