@@ -116,6 +116,8 @@ fn expected(req: &GraspFeasibilityRequest) -> u8 {
         R::STATUS_UNKNOWN_ORIENTATION
     } else if !req.approach.is_empty() && !APPROACHES.contains(&req.approach.as_str()) {
         R::STATUS_UNKNOWN_APPROACH
+    } else if req.mode > GraspFeasibilityRequest::MODE_LEARN {
+        R::STATUS_UNKNOWN_MODE
     } else {
         R::STATUS_OK
     }
@@ -141,13 +143,16 @@ fn judge(
         let field: &[&str] = match r.status {
             R::STATUS_BAD_EXTENTS => &["object_extents"],
             R::STATUS_UNKNOWN_ORIENTATION => &["orientation"],
+            R::STATUS_UNKNOWN_MODE => &["mode"],
             _ => &["approach"],
         };
         check_reason(&r.message, field)?;
         check(r.message.len() <= 512, || {
             format!("message of {} bytes", r.message.len())
         })?;
-        check(r.candidates.is_empty(), || "an error carries candidates".into())?;
+        check(r.candidates.is_empty() && r.try_index == -1, || {
+            "an error carries candidates or a try_index".into()
+        })?;
     } else {
         let maps = |known: &[&str], given: &str| if given.is_empty() { known.len() } else { 1 };
         let n = maps(ORIENTATIONS, &req.orientation) * maps(APPROACHES, &req.approach);
@@ -164,6 +169,10 @@ fn judge(
             let interval = 0.0 <= c.p_lower && c.p_lower <= c.p_upper && c.p_upper <= 1.0;
             check(no_evidence || interval, || format!("unsound candidate {c:?}"))?;
         }
+        let to_try = usize::try_from(r.try_index).ok().filter(|i| *i < n);
+        check(to_try.is_some(), || {
+            format!("try_index {} of {n} candidates", r.try_index)
+        })?;
         let first_infeasible = r.candidates.iter().position(|c| !c.feasible).unwrap_or(n);
         check(
             r.candidates[first_infeasible..].iter().all(|c| !c.feasible),
