@@ -25,6 +25,8 @@ const BUCKET_MAX: usize = 12;
 const SORTED_MAX: usize = 64;
 /// Changes tolerated before a balanced rebuild, at least.
 const MIN_REBUILD_CHANGES: usize = 256;
+/// Changes tolerated before a balanced rebuild, per indexed point.
+const REBUILD_FACTOR: usize = 4;
 const NOT_INDEXED: u32 = u32::MAX;
 
 /// One neighbour of a query: squared distance, exemplar id and store slot.
@@ -103,47 +105,72 @@ pub(crate) struct NeighbourIndex {
     offsets: Vec<f64>,
 }
 
-/// The best candidates so far: the m nearest seen, ordered, and the squared
-/// distance a candidate must not exceed to be kept.
-struct Best<'a> {
-    kept: Kept<'a>,
+/// The best candidates so far: the m nearest seen, and the squared distance
+/// a candidate must not exceed to be kept.
+trait Best {
+    fn bound(&self) -> f64;
+    fn offer(&mut self, candidate: Neighbour);
+}
+
+/// The m nearest so far in a sorted array: for the usual small m.
+struct Sorted<'a> {
+    kept: &'a mut Vec<Neighbour>,
     m: usize,
     bound: f64,
 }
 
-enum Kept<'a> {
-    Sorted(&'a mut Vec<Neighbour>),
-    Heap(&'a mut BinaryHeap<Neighbour>),
+impl Best for Sorted<'_> {
+    #[inline]
+    fn bound(&self) -> f64 {
+        self.bound
+    }
+
+    #[inline]
+    fn offer(&mut self, candidate: Neighbour) {
+        let v = &mut *self.kept;
+        if v.len() >= self.m {
+            if candidate >= *v.last().expect("m > 0") {
+                return;
+            }
+            v.pop();
+        }
+        // Insertion from the back: m is small, and most candidates land
+        // near the end.
+        v.push(candidate);
+        let mut at = v.len() - 1;
+        while at > 0 && v[at - 1] > candidate {
+            v[at] = v[at - 1];
+            at -= 1;
+        }
+        v[at] = candidate;
+        if v.len() >= self.m {
+            self.bound = v[v.len() - 1].d2;
+        }
+    }
 }
 
-impl Best<'_> {
+/// The m nearest so far in a max-heap: for large m.
+struct Heap<'a> {
+    kept: &'a mut BinaryHeap<Neighbour>,
+    m: usize,
+    bound: f64,
+}
+
+impl Best for Heap<'_> {
+    fn bound(&self) -> f64 {
+        self.bound
+    }
+
     fn offer(&mut self, candidate: Neighbour) {
-        let m = self.m;
-        match &mut self.kept {
-            Kept::Sorted(v) => {
-                if v.len() >= m && candidate >= *v.last().expect("m > 0") {
-                    return;
-                }
-                let at = v.partition_point(|n| *n < candidate);
-                if v.len() >= m {
-                    v.pop();
-                }
-                v.insert(at, candidate);
-                if v.len() >= m {
-                    self.bound = v.last().map_or(f64::INFINITY, |n| n.d2);
-                }
-            }
-            Kept::Heap(h) => {
-                if h.len() < m {
-                    h.push(candidate);
-                } else if candidate < *h.peek().expect("m > 0") {
-                    h.pop();
-                    h.push(candidate);
-                }
-                if h.len() >= m {
-                    self.bound = h.peek().map_or(f64::INFINITY, |n| n.d2);
-                }
-            }
+        let h = &mut *self.kept;
+        if h.len() < self.m {
+            h.push(candidate);
+        } else if candidate < *h.peek().expect("m > 0") {
+            h.pop();
+            h.push(candidate);
+        }
+        if h.len() >= self.m {
+            self.bound = h.peek().map_or(f64::INFINITY, |n| n.d2);
         }
     }
 }
@@ -234,7 +261,7 @@ impl NeighbourIndex {
 
     /// Whether enough changes accumulated that a balanced rebuild pays off.
     pub(crate) fn wants_rebuild(&self) -> bool {
-        self.changes > self.len.max(MIN_REBUILD_CHANGES)
+        self.changes > REBUILD_FACTOR * self.len.max(MIN_REBUILD_CHANGES)
     }
 
     /// Adds `slot`, whose point is already in `points`.
@@ -318,8 +345,8 @@ impl NeighbourIndex {
         offsets.clear();
         offsets.resize(query.len(), 0.0);
         if m <= SORTED_MAX {
-            let mut best = Best {
-                kept: Kept::Sorted(out),
+            let mut best = Sorted {
+                kept: out,
                 m,
                 bound: f64::INFINITY,
             };
@@ -327,8 +354,8 @@ impl NeighbourIndex {
         } else {
             let mut heap = std::mem::take(&mut self.heap);
             heap.clear();
-            let mut best = Best {
-                kept: Kept::Heap(&mut heap),
+            let mut best = Heap {
+                kept: &mut heap,
                 m,
                 bound: f64::INFINITY,
             };
@@ -340,10 +367,36 @@ impl NeighbourIndex {
         self.offsets = offsets;
     }
 
+    /// The `m` nearest points to `query`, nearest first, into `out`, through
+    /// a shared reference (answers read the live index while nothing
+    /// changes it); `offsets` is the caller's scratch, one per dimension.
+    /// At most `SORTED_MAX` neighbours (more are cut to that).
+    pub(crate) fn nearest_shared(
+        &self,
+        _points: &impl Points,
+        query: &[f64],
+        m: usize,
+        out: &mut Vec<Neighbour>,
+        offsets: &mut [f64],
+    ) {
+        out.clear();
+        let m = m.min(SORTED_MAX);
+        if m == 0 || self.nodes.is_empty() {
+            return;
+        }
+        offsets.fill(0.0);
+        let mut best = Sorted {
+            kept: out,
+            m,
+            bound: f64::INFINITY,
+        };
+        self.search_dims(query, offsets, &mut best);
+    }
+
     /// [`Self::search`] from the root, with the distance unrolled for the
     /// robot's 2 to 4 attributes (a fixed length unrolls: 5 % fewer
     /// instructions over the rotation drift stream).
-    fn search_dims(&self, q: &[f64], offsets: &mut [f64], best: &mut Best<'_>) {
+    fn search_dims(&self, q: &[f64], offsets: &mut [f64], best: &mut impl Best) {
         match q.len() {
             2 => self.search::<2>(0, q, offsets, best),
             3 => self.search::<3>(0, q, offsets, best),
@@ -357,7 +410,7 @@ impl NeighbourIndex {
     /// holds the per-dimension part), so a far cell is skipped as soon as it
     /// cannot hold anything at least as near as the current m-th neighbour.
     /// `D` is the number of dimensions, or 0 for "any, read from `q`".
-    fn search<const D: usize>(&self, id: usize, q: &[f64], offsets: &mut [f64], best: &mut Best<'_>) {
+    fn search<const D: usize>(&self, id: usize, q: &[f64], offsets: &mut [f64], best: &mut impl Best) {
         match self.nodes[id] {
             INode::Bucket(b) => {
                 let dims = if D == 0 { q.len() } else { D };
@@ -367,7 +420,7 @@ impl NeighbourIndex {
                 let coords = &self.coords[start * dims..end * dims];
                 for (e, c) in (start..end).zip(coords.chunks_exact(dims)) {
                     let d2 = squared_distance(q, &c[..dims]);
-                    if d2 <= best.bound {
+                    if d2 <= best.bound() {
                         best.offer(Neighbour {
                             d2,
                             id: self.ids[e],
@@ -395,7 +448,7 @@ impl NeighbourIndex {
                     .iter()
                     .map(|o| o * o)
                     .sum();
-                if far_rd <= best.bound {
+                if far_rd <= best.bound() {
                     self.search::<D>(far as usize, q, offsets, best);
                 }
                 offsets[d] = old;
@@ -437,31 +490,21 @@ fn split_value(slots: &[u32], coord: impl Fn(u32) -> f64) -> f64 {
 /// Returns (dim, threshold, number of slots moved left): those left are
 /// below the threshold, the others at or above it.
 pub(crate) fn median_split(points: &impl Points, slots: &mut [u32]) -> Option<(usize, f64, usize)> {
-    let dims = points.dims();
-    let mut lower = vec![f64::INFINITY; dims];
-    let mut upper = vec![f64::NEG_INFINITY; dims];
-    for &s in slots.iter() {
-        for (d, &v) in points.point(s).iter().enumerate() {
-            lower[d] = lower[d].min(v);
-            upper[d] = upper[d].max(v);
-        }
-    }
-    let dim = (0..dims).max_by(|&a, &b| {
-        (upper[a] - lower[a])
-            .total_cmp(&(upper[b] - lower[b]))
-            .then(b.cmp(&a))
-    })?;
-    if upper[dim] - lower[dim] <= 0.0 {
-        return None;
-    }
+    let (dim, lower) = match points.dims() {
+        1 => widest::<1>(points, slots),
+        2 => widest::<2>(points, slots),
+        3 => widest::<3>(points, slots),
+        4 => widest::<4>(points, slots),
+        _ => widest::<0>(points, slots),
+    }?;
     let coord = |s: u32| points.point(s)[dim];
     let mut threshold = split_value(slots, coord);
-    if threshold <= lower[dim] {
+    if threshold <= lower {
         // The median equals the minimum: split just above it instead.
         threshold = slots
             .iter()
             .map(|&s| coord(s))
-            .filter(|&v| v > lower[dim])
+            .filter(|&v| v > lower)
             .fold(f64::INFINITY, f64::min);
     }
     let mut n_left = 0;
@@ -472,4 +515,38 @@ pub(crate) fn median_split(points: &impl Points, slots: &mut [u32]) -> Option<(u
         }
     }
     Some((dim, threshold, n_left))
+}
+
+/// The dimension over which `slots` spread widest (the lowest such
+/// dimension on a tie) and their least coordinate there, or `None` when they
+/// all coincide. `D` is the number of dimensions (unrolled, on the stack),
+/// or 0 for "any".
+fn widest<const D: usize>(points: &impl Points, slots: &[u32]) -> Option<(usize, f64)> {
+    let dims = if D == 0 { points.dims() } else { D };
+    let mut on_stack = ([f64::INFINITY; D], [f64::NEG_INFINITY; D]);
+    let mut on_heap: (Vec<f64>, Vec<f64>);
+    let (lower, upper): (&mut [f64], &mut [f64]) = if D == 0 {
+        on_heap = (vec![f64::INFINITY; dims], vec![f64::NEG_INFINITY; dims]);
+        (&mut on_heap.0, &mut on_heap.1)
+    } else {
+        (&mut on_stack.0, &mut on_stack.1)
+    };
+    for &s in slots {
+        let p = &points.point(s)[..dims];
+        for d in 0..dims {
+            // Attributes are finite, so plain comparisons are min and max.
+            if p[d] < lower[d] {
+                lower[d] = p[d];
+            }
+            if p[d] > upper[d] {
+                upper[d] = p[d];
+            }
+        }
+    }
+    let dim = (0..dims).max_by(|&a, &b| {
+        (upper[a] - lower[a])
+            .total_cmp(&(upper[b] - lower[b]))
+            .then(b.cmp(&a))
+    })?;
+    (upper[dim] - lower[dim] > 0.0).then_some((dim, lower[dim]))
 }
