@@ -33,15 +33,21 @@
 //! keeps them. Run with `cargo bench --bench replay_rate`.
 
 /*
-## 2026-12-13, core at ce9fcd9, 2-core Intel(R) Xeon(R) Processor (KVM guest, shared: 20 % steal), rustc 1.95.0
+## 2026-12-19, 2-core Intel(R) Xeon(R) Processor (KVM guest, load average 7-10), rustc 1.95.0
+## DARLING_REPLAY_RUNS=3 DARLING_REPLAY_BASELINE=<darling of 65c4f64>
 
 ```
-darling replay, end to end (2,000,000)   137,560 obs/s wall   204,499 obs/s CPU
-  read_stream alone                      697,172 obs/s wall   925,926 obs/s CPU
-first 50,000 trials, learning only:
-  ours (Learner)                          98,830 obs/s wall   250,000 obs/s CPU
-  naive store + naive tree                 9,879 obs/s wall    13,441 obs/s CPU
-  ours / naive: 10.0x per wall second, 18.6x per CPU second
+darling replay --variant paper      176992 obs/s wall (5.650 s),    444444 obs/s CPU (2.25 s)
+  baseline                          142184 obs/s wall (7.033 s),    359712 obs/s CPU (2.78 s)
+  ours / baseline: 1.24x per CPU second, 1.24x per wall second (same answers)
+darling replay --variant improved     30780 obs/s wall (32.489 s),     77760 obs/s CPU (12.86 s)
+  baseline                           30169 obs/s wall (33.146 s),     74963 obs/s CPU (13.34 s)
+  ours / baseline: 1.04x per CPU second, 1.02x per wall second (same answers)
+  read_stream alone                1290373 obs/s wall (0.775 s),   4761905 obs/s CPU (0.21 s)
+first 50000 trials, learning only (751 and 751 exemplars stored at the end):
+  ours (Learner)                    209064 obs/s wall (0.239 s),    555556 obs/s CPU (0.09 s)
+  naive store + naive tree           10195 obs/s wall (4.904 s),     28902 obs/s CPU (1.73 s)
+  ours / naive: 20.5x per wall second, 19.2x per CPU second
 ```
 */
 

@@ -12,7 +12,7 @@ repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 cd "$repo"
 if [[ -z "${DARLING_ROS_BENCH_IN_NETNS:-}" ]]; then
   [[ "$(id -u)" == 0 ]] || { echo "ros_bench: must run as root (unshare -n)" >&2; exit 1; }
-  scripts/ros_env.sh
+  [[ "${1:-}" == jam ]] || scripts/ros_env.sh  # the jam runs need no rclpy
   cargo build --release --bin feasibility_node --bin gripper_sim_node
   export DARLING_ROS_BENCH_IN_NETNS=1
   exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && exec "$0" "$@"' "${BASH_SOURCE[0]}" "$@"
