@@ -671,6 +671,344 @@ fn a_clean_stop_commits_what_waits_for_the_commit_interval() {
     });
 }
 
+/// Two publishers as fast as they can for a few seconds (a short run of
+/// `scripts/overload.sh`): the node takes every outcome off its reader
+/// before learning, so every acknowledged outcome is journaled, once.
+#[test]
+fn two_publishers_flat_out_lose_nothing() {
+    if !isolated("two_publishers_flat_out_lose_nothing") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let seen = Rc::new(Seen::default());
+        let mut diag = TestNode::new(93);
+        diag.follow_diagnostics(Rc::clone(&seen));
+        let mut learner = Learner::start_fast(93, &state, tmp.path().join("flat_out.log"));
+        let sent = Rc::new(Cell::new(0u64));
+        let mut nodes = Vec::new();
+        let mut tasks = Vec::new();
+        for (k, source) in ["fast_a", "fast_b"].into_iter().enumerate() {
+            let mut t = TestNode::new(93);
+            let publisher = t.publisher();
+            let node = Rc::new(t.node);
+            tokio::time::timeout(Duration::from_secs(30), publisher.wait_for_subscription(&node))
+                .await
+                .expect("the node's outcome reader");
+            let sent = Rc::clone(&sent);
+            tasks.push(tokio::task::spawn_local(async move {
+                let mut rng = ChaCha8Rng::seed_from_u64(k as u64);
+                let start = Instant::now();
+                let mut id = 0;
+                while start.elapsed() < Duration::from_secs(5) {
+                    for _ in 0..200 {
+                        id += 1;
+                        publish_patiently(&publisher, outcome(&mut rng, source, id))
+                            .await
+                            .expect("publish");
+                    }
+                    sent.set(sent.get() + 200);
+                    tokio::task::yield_now().await;
+                }
+                publisher
+            }));
+            nodes.push((node, t._context));
+        }
+        let mut publishers = Vec::new();
+        for t in tasks {
+            publishers.push(t.await.expect("publisher task"));
+        }
+        until(
+            "every sent outcome acknowledged",
+            Duration::from_secs(120),
+            || {
+                format!(
+                    "{} acknowledged of {} sent\n{}",
+                    seen.acked.get(),
+                    sent.get(),
+                    learner.log()
+                )
+            },
+            || seen.acked.get() >= sent.get(),
+        )
+        .await;
+        assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
+        let (_, outcomes, _) = check_restores_exactly(&state);
+        eprintln!(
+            "flat out: {} sent by two publishers in 5 s, {outcomes} journaled",
+            sent.get()
+        );
+        assert_eq!(outcomes, sent.get(), "sent = journaled");
+        let log = learner.log();
+        assert!(
+            !log.contains("never arrived") && !log.contains("overloaded"),
+            "{log}"
+        );
+        drop(publishers);
+    });
+}
+
+/// The node's resident memory in KiB.
+fn rss_kib(pid: u32) -> u64 {
+    std::fs::read_to_string(format!("/proc/{pid}/status"))
+        .ok()
+        .and_then(|s| {
+            s.lines()
+                .find(|l| l.starts_with("VmRSS:"))
+                .and_then(|l| l.split_whitespace().nth(1)?.parse().ok())
+        })
+        .expect("VmRSS")
+}
+
+/// Oversized outcomes cost bounded memory: 10,000 of them (half with
+/// 10,000 extents, half with a 64 KiB source, 80 KB and 64 KB each, 720 MB
+/// in all) are each refused and counted, and leave the node's RSS within
+/// twice its idle value (the DDS history of a topic is capped at 8 MiB of
+/// payload; it held 10,000 samples whatever their size).
+#[test]
+fn oversized_outcomes_are_refused_and_counted_in_bounded_memory() {
+    if !isolated("oversized_outcomes_are_refused_and_counted_in_bounded_memory") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let seen = Rc::new(Seen::default());
+        let mut t = TestNode::new(92);
+        let topic = t
+            .node
+            .create_topic(
+                &Name::parse("/grasp_outcomes").expect("topic"),
+                GraspOutcome::type_name(),
+                &qos::outcomes(),
+            )
+            .expect("topic");
+        let publisher: Publisher<GraspOutcome> = t
+            .node
+            .create_publisher(
+                &topic,
+                Some(qos::outcomes().history(ros2_client::qos::History::KeepLast { depth: 64 })),
+            )
+            .expect("publisher");
+        let rejected = Rc::new(Cell::new(0u64));
+        {
+            // Follow the node's rejection count on /diagnostics.
+            let t2 = t
+                .node
+                .create_topic(
+                    &Name::parse("/diagnostics").expect("topic"),
+                    DiagnosticArray::type_name(),
+                    &qos::status(),
+                )
+                .expect("topic");
+            let sub = t
+                .node
+                .create_subscription::<DiagnosticArray>(&t2, Some(qos::status()))
+                .expect("subscription");
+            let (rejected, seen) = (Rc::clone(&rejected), Rc::clone(&seen));
+            tokio::task::spawn_local(async move {
+                let mut stream = Box::pin(sub.async_stream());
+                while let Some(Ok((msg, _))) = stream.next().await {
+                    if let Some(v) = msg
+                        .status
+                        .first()
+                        .and_then(|s| s.values.iter().find(|kv| kv.key == "outcomes_rejected"))
+                        .and_then(|kv| kv.value.parse::<u64>().ok())
+                    {
+                        rejected.set(v);
+                        seen.diag_at.set(Some(Instant::now()));
+                    }
+                }
+            });
+        }
+        let node = Rc::new(t.node);
+        let mut learner = Learner::start_fast(92, &state, tmp.path().join("oversized.log"));
+        let pid = learner.child.id();
+        until(
+            "the node's /diagnostics",
+            Duration::from_secs(30),
+            || learner.log(),
+            || seen.diag_at.get().is_some(),
+        )
+        .await;
+        tokio::time::timeout(Duration::from_secs(30), publisher.wait_for_subscription(&node))
+            .await
+            .expect("the node's outcome reader");
+        tokio::time::sleep(Duration::from_secs(2)).await;
+        let idle = rss_kib(pid);
+        let n = 10_000u64;
+        let mut rng = ChaCha8Rng::seed_from_u64(3);
+        for id in 1..=n {
+            let mut o = outcome(&mut rng, "big", id);
+            if id % 2 == 0 {
+                o.object_extents = vec![0.01; 10_000];
+            } else {
+                o.source = "s".repeat(64 * 1024);
+            }
+            publish_patiently(&publisher, o).await.expect("publish");
+        }
+        until(
+            "every oversized outcome counted",
+            Duration::from_secs(120),
+            || format!("{} of {n} rejected\n{}", rejected.get(), learner.log()),
+            || rejected.get() >= n,
+        )
+        .await;
+        let after = rss_kib(pid);
+        eprintln!("oversized: RSS idle {idle} KiB, after {n} oversized outcomes {after} KiB");
+        assert_eq!(rejected.get(), n, "each refused exactly once");
+        assert!(after <= 2 * idle, "RSS {after} KiB after, {idle} KiB idle");
+        let log = learner.log();
+        assert!(
+            log.contains("source_too_long") && log.contains("wrong_length"),
+            "{log}"
+        );
+        assert_eq!(learner.interrupt(), Some(0), "{log}");
+    });
+}
+
+/// Stops every thread of process `pid` as `strace -p` does (ptrace seize
+/// and interrupt, which interrupts each blocking system call with EINTR),
+/// holds it for `hold`, then lets it go.
+fn ptrace_hold(pid: u32, hold: Duration) {
+    std::thread::spawn(move || {
+        let tids: Vec<libc::pid_t> = std::fs::read_dir(format!("/proc/{pid}/task"))
+            .expect("the node's threads")
+            .filter_map(|e| e.ok()?.file_name().to_str()?.parse().ok())
+            .collect();
+        let mut held = Vec::new();
+        for &tid in &tids {
+            // SAFETY: plain ptrace calls on a child's threads; no memory is shared.
+            unsafe {
+                if libc::ptrace(libc::PTRACE_SEIZE, tid, 0, 0) == 0 {
+                    libc::ptrace(libc::PTRACE_INTERRUPT, tid, 0, 0);
+                    let mut status = 0;
+                    libc::waitpid(tid, &mut status, libc::__WALL);
+                    held.push(tid);
+                }
+            }
+        }
+        assert!(!held.is_empty(), "could not ptrace any of {tids:?}");
+        std::thread::sleep(hold);
+        for tid in held {
+            // SAFETY: as above; detaching resumes the thread.
+            unsafe {
+                libc::ptrace(libc::PTRACE_DETACH, tid, 0, 0);
+            }
+        }
+    })
+    .join()
+    .expect("ptrace thread");
+}
+
+/// A paused node comes back: after SIGSTOP/SIGCONT and a ptrace attach
+/// shorter than its stall limit (6 s) it answers calls and learns new
+/// outcomes again; after a longer stop (its peers dropped it) it says so and
+/// exits with code 1, and a restarted node carries on. In the end every
+/// outcome sent, during the pauses too, is learned (the publisher re-sends
+/// its history to a reader that matches again).
+#[test]
+fn a_paused_or_traced_node_answers_and_learns_again() {
+    if !isolated("a_paused_or_traced_node_answers_and_learns_again") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let stream = Streaming::start(91, "robot_p", 13);
+        let seen = Rc::clone(&stream.seen);
+        let mut t = TestNode::new(91);
+        spawn_caller(t.client(), Rc::clone(&seen));
+        let mut learner = Learner::start_fast(91, &state, tmp.path().join("pause.log"));
+        let mut pid = learner.child.id();
+        until(
+            "a first acknowledged outcome",
+            Duration::from_secs(30),
+            || learner.log(),
+            || seen.acked.get() > 0 && seen.answer_at.get().is_some(),
+        )
+        .await;
+        let kill = |sig: &str, pid: u32| sh(&format!("kill -{sig} {pid}"));
+        let pauses: [(&str, Duration); 4] = [
+            ("SIGSTOP", Duration::from_secs(1)),
+            ("ptrace", Duration::from_secs(1)),
+            ("SIGSTOP", Duration::from_secs(3)),
+            ("SIGSTOP", Duration::from_secs(15)),
+        ];
+        for (how, hold) in pauses {
+            if how == "ptrace" {
+                ptrace_hold(pid, hold);
+            } else {
+                kill("STOP", pid);
+                tokio::time::sleep(hold).await;
+                kill("CONT", pid);
+            }
+            let resumed = Instant::now();
+            if hold > Duration::from_secs(6) {
+                let code = learner.exit_code(Duration::from_secs(30));
+                let log = learner.log();
+                assert_eq!(code, Some(1), "after {how} for {hold:?}:\n{log}");
+                assert!(log.contains("stood still"), "no reason given:\n{log}");
+                eprintln!("{how} for {hold:?}: the node stopped with code 1, as a long stop requires");
+                learner = Learner::start_fast(91, &state, tmp.path().join("pause2.log"));
+                pid = learner.child.id();
+            }
+            let acked = seen.acked.get();
+            until(
+                &format!("an answer after {how} for {hold:?}"),
+                Duration::from_secs(60),
+                || learner.log(),
+                || seen.answer_at.get().is_some_and(|t| t > resumed),
+            )
+            .await;
+            until(
+                &format!("new outcomes learned after {how} for {hold:?}"),
+                Duration::from_secs(60),
+                || {
+                    format!(
+                        "{} acknowledged before, now {}\n{}",
+                        acked,
+                        seen.acked.get(),
+                        learner.log()
+                    )
+                },
+                || seen.acked.get() > acked,
+            )
+            .await;
+            assert_eq!(learner.exit_code(Duration::ZERO), None, "{}", learner.log());
+            eprintln!(
+                "{how} for {hold:?}: answering again after {:?}; {} of {} sent acknowledged",
+                resumed.elapsed(),
+                seen.acked.get(),
+                seen.sent.get()
+            );
+        }
+        seen.pause.set(true);
+        until(
+            "every sent outcome learned",
+            Duration::from_secs(90),
+            || {
+                format!(
+                    "{} acknowledged of {} sent\n{}",
+                    seen.acked.get(),
+                    seen.sent.get(),
+                    learner.log()
+                )
+            },
+            || seen.acked.get() == seen.sent.get(),
+        )
+        .await;
+        let (ok, all) = seen.calls.get();
+        eprintln!(
+            "pauses: {} outcomes sent and learned; {ok} of {all} calls answered",
+            seen.sent.get()
+        );
+        seen.stop.set(true);
+        assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
+    });
+}
+
 fn learner_log(path: &Path) -> String {
     std::fs::read_to_string(path).unwrap_or_default()
 }
@@ -777,6 +1115,34 @@ fn read_only_truncated_and_damaged_state_is_refused_and_intact_parts_kept() {
     sh(&format!("mount -o remount,ro {}", ro.display()));
     let log = refused(&ro.join("state"), "read_only");
     assert!(log.to_lowercase().contains("read-only file system"), "{log}");
+    // The offline tools read it all the same.
+    let darling = |args: &[&str], dir: &Path, extra: &[&Path]| {
+        let mut c = Command::new(DARLING);
+        c.args(args).arg(dir);
+        for (flag, p) in ["--out"].iter().zip(extra) {
+            c.arg(flag).arg(p);
+        }
+        let out = c.output().unwrap();
+        let text = format!(
+            "{}{}",
+            String::from_utf8_lossy(&out.stdout),
+            String::from_utf8_lossy(&out.stderr)
+        );
+        assert!(out.status.success(), "darling {args:?}: {text}");
+        text
+    };
+    let text = darling(&["verify", "--state-dir"], &ro.join("state"), &[]);
+    assert!(
+        text.contains(&format!("ok: {entries} journal entries intact")),
+        "{text}"
+    );
+    let export = tmp.path().join("export_ro");
+    darling(&["export", "--state-dir"], &ro.join("state"), &[&export]);
+    let rows = std::fs::read_to_string(export.join("journal.csv"))
+        .unwrap()
+        .lines()
+        .count();
+    assert_eq!(rows as u64, entries + 1, "header and every entry");
     sh(&format!("mount -o remount,rw {}", ro.display()));
     let (_, outcomes, n) = check_restores_exactly(&ro.join("state"));
     assert_eq!((outcomes, n), (2100, entries));
@@ -835,6 +1201,49 @@ fn read_only_truncated_and_damaged_state_is_refused_and_intact_parts_kept() {
     );
     let (_, _, n) = check_restores_exactly(&out);
     assert_eq!(n, entries - 4);
+    assert!(msg.contains("darling verify --state-dir"), "no next step: {msg}");
+
+    // A damaged entry that the newest snapshot covers: recover keeps the
+    // snapshot and every entry after it (nothing lost), writing nothing into
+    // the damaged directory (no -shm/-wal left there).
+    let old = copy("damaged_old");
+    let conn = rusqlite::Connection::open(db_file(&old)).unwrap();
+    conn.execute("UPDATE journal SET a_x = a_x * 1.5 WHERE seq = 100", [])
+        .unwrap();
+    drop(conn);
+    let listing = |d: &Path| {
+        let mut names: Vec<_> = std::fs::read_dir(d)
+            .unwrap()
+            .map(|e| e.unwrap().file_name())
+            .collect();
+        names.sort();
+        names
+    };
+    let (files, bytes) = (listing(&old), digest(&db_file(&old)));
+    let out = tmp.path().join("recovered_old");
+    let text = darling(&["recover", "--state-dir"], &old, &[&out]);
+    assert!(
+        text.contains(&format!(
+            "the snapshot at entry 2000 and the {} entries after it",
+            entries - 2000
+        )) && text.contains("2100 outcomes")
+            && !text.contains("lost entries"),
+        "{text}"
+    );
+    assert_eq!(listing(&old), files, "recover wrote into the damaged directory");
+    assert!(
+        digest(&db_file(&old)) == bytes,
+        "recover changed the damaged file"
+    );
+    let reference = restore(&StateDb::open(&good, &fresh().unwrap().maps_fingerprint()).unwrap()).unwrap();
+    let recovered = restore(&StateDb::open(&out, &fresh().unwrap().maps_fingerprint()).unwrap()).unwrap();
+    assert_eq!(recovered.seq, entries);
+    assert!(
+        fingerprint(&recovered.state, entries) == fingerprint(&reference.state, entries),
+        "the recovered state differs from the intact one"
+    );
+    let text = darling(&["verify", "--state-dir"], &out, &[]);
+    assert!(text.contains("ok: snapshot at entry 2000 intact"), "{text}");
 
     // A damaged snapshot: passed over with a warning; the journal replaces it.
     let snap = copy("snapshot");
