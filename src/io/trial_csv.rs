@@ -7,10 +7,10 @@
 //! whole instead of being half-learned.
 //!
 //! A file is read into memory whole. Plain numeric files (printable ASCII, no
-//! quotes) are split by hand ([`super::plain`]), a fifth of the time the
-//! general CSV reader takes per row; anything else, and every file with a
-//! problem, goes through the general reader, which gives the same values and
-//! names the problem.
+//! quotes) are split by hand (module `plain`: the bulk of logs, at several
+//! times the general reader's rate per row, docs/BENCHMARKS.md); anything
+//! else, and every file with a problem, goes through the general CSV
+//! reader, which gives the same values and names the problem.
 
 use std::io::Read;
 
