@@ -11,7 +11,7 @@
 use std::collections::HashSet;
 
 use darling_grasp::core::LearnerParams;
-use darling_grasp::ros::feasibility::state::{FeasibilityState, MAX_EXTENT_M, RebuildJob};
+use darling_grasp::ros::feasibility::state::{FeasibilityState, MAX_EXTENT_M, MAX_SOURCE_BYTES, RebuildJob};
 use darling_grasp::ros::msgs::GraspOutcome;
 use darling_grasp::ros::std_msgs::Time;
 use proptest::prelude::*;
@@ -171,6 +171,9 @@ fn expected(o: &GraspOutcome, accepted: &HashSet<(String, u64)>) -> Option<&'sta
     if o.source.is_empty() {
         return Some("empty_source");
     }
+    if o.source.len() > MAX_SOURCE_BYTES {
+        return Some("source_too_long");
+    }
     if o.object_extents.len() != 3 {
         return Some("wrong_length");
     }
@@ -204,7 +207,7 @@ fn expected(o: &GraspOutcome, accepted: &HashSet<(String, u64)>) -> Option<&'sta
 /// The words a reason of each kind must contain.
 fn field_of(kind: &str) -> &'static [&'static str] {
     match kind {
-        "empty_source" => &["source"],
+        "empty_source" | "source_too_long" => &["source"],
         "unknown_orientation" => &["orientation"],
         "unknown_approach" => &["approach"],
         "duplicate" => &["trial id"],
