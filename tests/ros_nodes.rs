@@ -573,18 +573,38 @@ fn two_cells_in_one_domain_run_side_by_side() {
                     "eval_objects:=20",
                     "-p",
                     "combinations:=[z_up/z]",
+                    // Four debug-built nodes and another test share two
+                    // cores: give discovery time on a loaded machine.
+                    "-p",
+                    "startup_timeout_s:=120.0",
                 ],
             )
         })
         .collect();
+    let mut failed = Vec::new();
     for (g, trials) in grippers.into_iter().zip([300, 200]) {
-        let out = g.finish(Duration::from_secs(120));
+        let out = g.finish(Duration::from_secs(240));
         let stdout = String::from_utf8_lossy(&out.stdout);
-        assert!(
-            out.status.success() && stdout.contains(&format!("summary: trials={trials} ")),
-            "{:?}\n{stdout}\n{}",
-            out.status,
-            String::from_utf8_lossy(&out.stderr)
+        if !(out.status.success() && stdout.contains(&format!("summary: trials={trials} "))) {
+            failed.push(format!(
+                "{:?}\n{stdout}\n{}",
+                out.status,
+                String::from_utf8_lossy(&out.stderr)
+            ));
+        }
+    }
+    if !failed.is_empty() {
+        let logs: Vec<String> = learners
+            .into_iter()
+            .map(|mut l| {
+                l.interrupt();
+                String::from_utf8_lossy(&l.finish(Duration::from_secs(10)).stderr).into_owned()
+            })
+            .collect();
+        panic!(
+            "grippers failed:\n{}\nlearners:\n{}",
+            failed.join("\n"),
+            logs.join("\n")
         );
     }
     run_local(async {
