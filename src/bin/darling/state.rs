@@ -1,5 +1,5 @@
 //! `darling export | import | recover | verify`: the feasibility node's
-//! durable state (see README, "Durability") for inspection, backup and moves.
+//! durable state (see docs/STATE.md) for inspection, backup and moves.
 
 use std::path::{Path, PathBuf};
 

@@ -8,9 +8,10 @@ use crate::core::params::{COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
 use crate::core::{LearnerParams, LearnerValidParams, Variant};
 use crate::ros::param_store::{ParamSpec, ParamStore, Range, display_value};
 
-/// The node's learning rules unless `variant` is set: the improved variant
-/// meets every target of the drift-stream benchmark (README, "Beyond the
-/// paper"); the library's own default stays the paper's algorithm.
+/// The node's learning rules unless `variant` is set: the improved variant,
+/// whose answers reflect every outcome learned before them (docs/IMPROVED.md;
+/// results in docs/LEARNING.md); the library's own default stays the paper's
+/// algorithm.
 pub const NODE_VARIANT: Variant = Variant::Improved;
 
 /// Names of the parameters that feed [`LearnerParams`]; a change to any of
@@ -153,7 +154,7 @@ pub fn specs() -> Vec<ParamSpec> {
         ParamSpec {
             name: "variant",
             description: "Learning rules: improved (default: outcome-aware forgetting, a change alarm, \
-                          class-aware splits, evidence since a change) or paper (the 1993 algorithm)",
+                          answers from the nearest stored trials) or paper (the 1993 algorithm)",
             constraints: "paper or improved",
             read_only: false,
             range: Range::None,

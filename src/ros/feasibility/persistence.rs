@@ -1,7 +1,7 @@
 //! The node's durable state: where it lives, opening and restoring it at
 //! start, and the bookkeeping of what is committed and applied.
 //!
-//! The contract (README, "Durability"): an outcome is learned — and counted
+//! The contract (docs/STATE.md): an outcome is learned — and counted
 //! in /diagnostics as `outcomes_accepted` — only after the transaction that
 //! journals it has committed with fsync. Parameter changes are journaled the
 //! same way, in the same order, so a replay of the journal reproduces every
