@@ -423,11 +423,11 @@ fn spawn_caller(client: Client<GraspFeasibilityRequest, GraspFeasibilityResponse
 }
 
 /// Pauses the publisher and waits until the node acknowledged everything it sent.
-async fn every_sent_outcome_learned(seen: &Seen, log: impl Fn() -> String) {
+async fn every_sent_outcome_learned(seen: &Seen, timeout: Duration, log: impl Fn() -> String) {
     seen.pause.set(true);
     until(
-        "every sent outcome learned",
-        Duration::from_secs(90),
+        "every sent outcome acknowledged",
+        timeout,
         || {
             format!(
                 "{} acknowledged of {} sent\n{}",
@@ -439,7 +439,6 @@ async fn every_sent_outcome_learned(seen: &Seen, log: impl Fn() -> String) {
         || seen.acked.get() == seen.sent.get(),
     )
     .await;
-    eprintln!("every one of {} sent outcomes learned", seen.sent.get());
 }
 
 async fn until(what: &str, timeout: Duration, log: impl Fn() -> String, mut cond: impl FnMut() -> bool) {
@@ -540,21 +539,7 @@ fn kill_9_under_load_restores_exactly_and_loses_nothing() {
             .await;
             if round == kills {
                 // Stop sending; the restarted node has caught up from the re-sent history.
-                seen.pause.set(true);
-                until(
-                    "every sent outcome acknowledged",
-                    Duration::from_secs(60),
-                    || {
-                        format!(
-                            "{} acknowledged of {} sent\n{}",
-                            seen.acked.get(),
-                            seen.sent.get(),
-                            log()
-                        )
-                    },
-                    || seen.acked.get() == seen.sent.get(),
-                )
-                .await;
+                every_sent_outcome_learned(&seen, Duration::from_secs(60), log).await;
                 assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
                 break;
             }
@@ -927,7 +912,8 @@ fn a_paused_or_traced_node_answers_and_learns_again() {
         ];
         for (how, hold) in pauses {
             if hold > Duration::from_secs(6) {
-                every_sent_outcome_learned(&seen, || learner.log()).await;
+                every_sent_outcome_learned(&seen, Duration::from_secs(90), || learner.log()).await;
+                eprintln!("every one of {} sent outcomes learned", seen.sent.get());
                 seen.pause.set(false);
             }
             if how == "ptrace" {
