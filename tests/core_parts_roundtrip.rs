@@ -136,8 +136,9 @@ fn run_case(
         valid(base, variant),
         valid(&base.clone().beta((beta * 3.0).min(1.0)), other),
     ];
-    let window =
-        |set: &LearnerValidParams| darling_grasp::core::forgetting::recently_reached::window(set.beta());
+    let window = |set: &LearnerValidParams| {
+        darling_grasp::core::forgetting::recently_reached::window(set.rules(), set.beta())
+    };
     // Long enough for every reach a copy started with to expire, twice.
     let horizon = 2 * window(&sets[0]).max(window(&sets[1])) as usize + 20;
     let mut original = ExemplarStore::new(s.dims);

@@ -26,11 +26,14 @@
 //!
 //! Run alone with `cargo bench --bench drift_streams -- --out DIR [--seeds
 //! 0,1] [--tau T] [--beta B]` (τ and β of both variants; the defaults
-//! otherwise), or `-- --replay DIR` for streams written elsewhere.
+//! otherwise), `-- --replay DIR` for streams written elsewhere, or `--
+//! --sensitivity` for the grid of the improved variant's rule constants on
+//! the tuning streams (`sensitivity.rs`).
 
 mod exploration;
 mod protocol;
 mod replay;
+mod sensitivity;
 mod streams;
 
 use std::error::Error;
@@ -47,6 +50,7 @@ use streams::Stream;
 struct Args {
     out: PathBuf,
     replay: Option<PathBuf>,
+    sensitivity: bool,
     seeds: Vec<u64>,
     params: LearnerParams,
 }
@@ -55,6 +59,9 @@ fn main() -> Result<(), Box<dyn Error>> {
     let args = parse_args()?;
     if let Some(dir) = &args.replay {
         return replay::all(dir, &args.params);
+    }
+    if args.sensitivity {
+        return sensitivity::grid(&args.out, &args.seeds, &args.params);
     }
     let out = &args.out;
     std::fs::create_dir_all(out)?;
@@ -115,6 +122,7 @@ fn parse_args() -> Result<Args, Box<dyn Error>> {
     let mut parsed = Args {
         out: PathBuf::from("target/drift_streams"),
         replay: None,
+        sensitivity: false,
         seeds: vec![0, 1],
         params: LearnerValidParams::default().to_params(),
     };
@@ -129,6 +137,7 @@ fn parse_args() -> Result<Args, Box<dyn Error>> {
             }
             "--tau" => parsed.params = parsed.params.tau(value()?.parse()?),
             "--beta" => parsed.params = parsed.params.beta(value()?.parse()?),
+            "--sensitivity" => parsed.sensitivity = true,
             "--bench" => {}
             other => return Err(format!("unknown argument {other:?}").into()),
         }

@@ -32,6 +32,12 @@ pub enum ParamError {
         /// The rejected name.
         value: String,
     },
+    /// A name that is not one of [`crate::core::ImprovedRules::SPECS`].
+    #[error("no improved-variant rule is called {name:?}")]
+    UnknownRule {
+        /// The rejected name.
+        name: String,
+    },
     /// `p_max` above `p_min` would make a region both accepted and rejected.
     #[error("p_max must not exceed p_min, got p_max = {p_max} > p_min = {p_min}")]
     ThresholdsCrossed {

@@ -26,7 +26,7 @@ pub use parts::StoreParts;
 use super::error::CoreError;
 use super::exemplar::{Exemplar, TrainingSet, check_point};
 use super::neighbours::{Neighbour, NeighbourIndex, Points};
-use super::params::{LearnerValidParams, Variant};
+use super::params::{ImprovedRules, LearnerValidParams, Variant};
 
 /// The forgetting coefficient γ(X, X_k) of eq. 4 for a neighbour at squared
 /// distance `d2_k` when the m-th neighbour is at `d2_m`.
@@ -145,7 +145,8 @@ impl ExemplarStore {
         params: &LearnerValidParams,
     ) -> Result<(u64, Forgotten), CoreError> {
         check_point(location, self.dims)?;
-        self.recent.advance(recently_reached::window(params.beta()));
+        self.recent
+            .advance(recently_reached::window(params.rules(), params.beta()));
         let forgotten = self.forget(location, success, params);
         Ok((self.insert(location, success), forgotten))
     }
@@ -220,7 +221,7 @@ impl ExemplarStore {
     /// Improved variant: deletes the older exemplars that contradict the new
     /// outcome `success` at `x` among its m nearest `neighbours` where the
     /// [`change_test`] finds the neighbourhood changed, or among its
-    /// [`prequential_alarm::REACH`]·m nearest while the alarm is raised and
+    /// `alarm_reach`·m nearest while the alarm is raised and
     /// the observation is `supported`; returns how many.
     fn delete_obsolete(
         &mut self,
@@ -232,12 +233,13 @@ impl ExemplarStore {
         params: &LearnerValidParams,
     ) -> usize {
         let recent_from = self.recent_from(params);
-        let alarmed = supported && self.alarm.raised();
+        let rules = params.rules();
+        let alarmed = supported && self.alarm.raised(rules.alarm_z());
         // Under an alarm (prequential_alarm), everything stored before its
         // window is older, and the neighbourhood reaches farther.
         let older_than = if alarmed {
             self.next_id
-                .saturating_sub(prequential_alarm::window(params.beta()) as u64)
+                .saturating_sub(prequential_alarm::window(rules, params.beta()) as u64)
         } else {
             recent_from
         };
@@ -248,7 +250,7 @@ impl ExemplarStore {
                 ids: &self.ids,
             };
             self.index
-                .nearest(&points, x, prequential_alarm::REACH * m, neighbours);
+                .nearest(&points, x, rules.alarm_reach() * m, neighbours);
         }
         neighbours.retain(|nb| {
             let slot = nb.slot as usize;
@@ -257,8 +259,8 @@ impl ExemplarStore {
         // Most observations contradict at most one older neighbour (a
         // boundary, a mislabelled trial), which outcome-aware decay
         // handles: no test needed.
-        if neighbours.len() >= change_test::MIN_OBSOLETE
-            && (alarmed || self.changed_around(x, success, m, recent_from))
+        if neighbours.len() >= rules.change_min_obsolete()
+            && (alarmed || self.changed_around(x, success, m, recent_from, rules))
         {
             for nb in neighbours.iter() {
                 self.delete(nb.slot);
@@ -273,32 +275,41 @@ impl ExemplarStore {
     /// it, recorded in the [`prequential_alarm`] if the observation is
     /// inside the store's support, which it returns.
     fn test_then_train(&mut self, agreeing: usize, m: usize, d2_m: f64, params: &LearnerValidParams) -> bool {
-        if !self.alarm.supported(d2_m, params.beta()) {
+        let rules = params.rules();
+        if !self.alarm.supported(d2_m, params.beta(), rules.alarm_support()) {
             return false;
         }
         // A tied vote predicts nothing, so it misses nothing.
         let missed = 2 * agreeing < m;
         self.alarm.record(
             missed,
-            prequential_alarm::window(params.beta()),
-            prequential_alarm::baseline_rate(params.beta()),
+            prequential_alarm::window(rules, params.beta()),
+            prequential_alarm::baseline_rate(rules, params.beta()),
         );
-        self.alarm.track_episode(self.next_id, params.beta());
+        self.alarm.track_episode(self.next_id, rules, params.beta());
         true
     }
 
     /// Ids from this one on count as recent for the [`change_test`].
     fn recent_from(&self, params: &LearnerValidParams) -> u64 {
-        self.next_id.saturating_sub(change_test::horizon(params.beta()))
+        self.next_id
+            .saturating_sub(change_test::horizon(params.rules(), params.beta()))
     }
 
     /// Improved variant: whether the [`change_test`] finds that the
-    /// neighbourhood of `x` (its `4·m` nearest) has changed to `success`.
+    /// neighbourhood of `x` (its `change_size`·m nearest) has changed to `success`.
     /// The caller then deletes the older exemplars of eq. 4's m-neighbourhood
     /// that contradict it, and no farther: a region this observation does not
     /// forget in keeps what it learned (a newly sampled region's edge would
     /// otherwise eat into an old one).
-    fn changed_around(&mut self, x: &[f64], success: bool, m: usize, recent_from: u64) -> bool {
+    fn changed_around(
+        &mut self,
+        x: &[f64],
+        success: bool,
+        m: usize,
+        recent_from: u64,
+        rules: &ImprovedRules,
+    ) -> bool {
         let mut wider = std::mem::take(&mut self.wider);
         let points = Slots {
             dims: self.dims,
@@ -306,7 +317,7 @@ impl ExemplarStore {
             ids: &self.ids,
         };
         self.index
-            .nearest(&points, x, change_test::test_size(m), &mut wider);
+            .nearest(&points, x, change_test::test_size(rules, m), &mut wider);
         let mut recent = change_test::Tally::default();
         recent.add(true);
         let mut older = change_test::Tally::default();
@@ -320,7 +331,7 @@ impl ExemplarStore {
             tally.add(self.successes[slot] == success);
         }
         self.wider = wider;
-        change_test::changed(recent, older)
+        change_test::changed(recent, older, rules)
     }
 
     fn delete(&mut self, slot: u32) {

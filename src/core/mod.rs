@@ -25,6 +25,6 @@ pub use exploration::choose_to_learn;
 pub use forgetting::ExemplarStore;
 pub use interval::{Interval, inverse_normal_cdf, wilson_interval};
 pub use learner::{Learner, Observed};
-pub use params::{Confidence, LearnerParams, LearnerValidParams, Variant};
+pub use params::{Confidence, ImprovedRules, LearnerParams, LearnerValidParams, RuleSpec, Variant};
 pub use region::Region;
 pub use selection_map::{Candidate, SelectionMap, SelectionMapSpec, SelectionMaps};

@@ -11,6 +11,9 @@ use std::num::NonZeroUsize;
 use super::error::ParamError;
 use super::interval::inverse_normal_cdf;
 
+mod rules;
+pub use rules::{ImprovedRules, RuleSpec};
+
 /// The significance level α of the interval of eq. 2, in the open interval (0, 1).
 ///
 /// A newtype (like linfa's `Pr`) so that a confidence level cannot be passed
@@ -111,6 +114,7 @@ pub struct LearnerValidParams {
     tau_contradicted: f64,
     answer_neighbours: usize,
     answer_min_new: usize,
+    rules: ImprovedRules,
 }
 
 /// Largest accepted `max_depth`; deeper 2^k trees only split noise.
@@ -140,6 +144,7 @@ impl Default for LearnerParams {
             tau_contradicted: 0.5,
             answer_neighbours: 9,
             answer_min_new: 3,
+            rules: ImprovedRules::default(),
         })
     }
 }
@@ -222,6 +227,13 @@ impl LearnerParams {
         /// 0.0315 and 0.0300 without, 0.0298 and 0.0254 with it).
         answer_min_new: usize
     );
+
+    /// Improved variant only: the constants of its change test, change alarm
+    /// and neighbourhood size, each already checked ([`ImprovedRules`]).
+    pub fn rules(mut self, rules: ImprovedRules) -> Self {
+        self.0.rules = rules;
+        self
+    }
 
     /// Validates every parameter, reporting the first one out of range.
     pub fn check_ref(&self) -> Result<&LearnerValidParams, ParamError> {
@@ -359,6 +371,10 @@ impl LearnerValidParams {
     /// New exemplars among them that make an answer count only the new ones.
     pub fn answer_min_new(&self) -> usize {
         self.answer_min_new
+    }
+    /// The improved variant's rule constants.
+    pub fn rules(&self) -> &ImprovedRules {
+        &self.rules
     }
 }
 

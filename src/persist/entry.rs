@@ -1,7 +1,7 @@
 //! Journal entries: what changed the learned state, in commit order.
 
 use super::codec::Encoder;
-use crate::core::{LearnerParams, LearnerValidParams};
+use crate::core::{ImprovedRules, LearnerParams, LearnerValidParams};
 
 /// One accepted grasp outcome, as it was learned.
 #[derive(Debug, Clone, PartialEq)]
@@ -65,9 +65,10 @@ impl Entry {
 }
 
 /// Parameters as `name=value` pairs; Rust prints f64 so that it parses back
-/// to the same bits.
+/// to the same bits. Entries written before a parameter existed lack it and
+/// parse with its default, which is what they were learned with.
 pub fn params_text(p: &LearnerValidParams) -> String {
-    format!(
+    let mut text = format!(
         "alpha={};p_min={};p_max={};tau={};beta={};theta={};rebuild_every={};bin_size={};max_depth={};max_split_dims={};\
          variant={};tau_contradicted={}",
         p.alpha(),
@@ -82,12 +83,23 @@ pub fn params_text(p: &LearnerValidParams) -> String {
         p.max_split_dims(),
         p.variant(),
         p.tau_contradicted()
-    )
+    );
+    text += &format!(
+        ";answer_neighbours={};answer_min_new={}",
+        p.answer_neighbours(),
+        p.answer_min_new()
+    );
+    for spec in ImprovedRules::SPECS {
+        let value = p.rules().get(spec.name).unwrap_or(spec.default);
+        text += &format!(";{}={value}", spec.name);
+    }
+    text
 }
 
 /// Parses [`params_text`] back and checks the parameters again.
 pub fn parse_params(text: &str) -> Result<LearnerValidParams, String> {
     let mut p = LearnerParams::default();
+    let mut rules = ImprovedRules::default();
     for pair in text.split(';') {
         let (name, value) = pair
             .split_once('=')
@@ -119,10 +131,16 @@ pub fn parse_params(text: &str) -> Result<LearnerValidParams, String> {
                     .map_err(|e: crate::core::ParamError| e.to_string())?,
             ),
             "tau_contradicted" => p.tau_contradicted(f()?),
+            "answer_neighbours" => p.answer_neighbours(n()?),
+            "answer_min_new" => p.answer_min_new(n()?),
+            rule if ImprovedRules::spec(rule).is_some() => {
+                rules.set(rule, f()?).map_err(|e| e.to_string())?;
+                p
+            }
             other => return Err(format!("unknown parameter '{other}'")),
         };
     }
-    p.check().map_err(|e| e.to_string())
+    p.rules(rules).check().map_err(|e| e.to_string())
 }
 
 #[cfg(test)]
@@ -142,9 +160,21 @@ mod tests {
             .to_params()
             .variant(crate::core::params::Variant::Improved)
             .tau_contradicted(0.3)
+            .answer_neighbours(15)
+            .answer_min_new(4)
+            .rules(
+                ImprovedRules::default()
+                    .with("alarm_z", 0.1 + 0.2)
+                    .and_then(|r| r.with("alarm_reach", 3.0))
+                    .unwrap(),
+            )
             .check()
             .unwrap();
         assert_eq!(parse_params(&params_text(&improved)).unwrap(), improved);
+        // An entry written before the rules were parameters reads with their defaults.
+        let older = "variant=improved;tau_contradicted=0.5";
+        assert_eq!(parse_params(older).unwrap().rules(), &ImprovedRules::default());
+        assert!(parse_params("alarm_reach=2.5").is_err());
         assert!(parse_params("variant=other").is_err());
         assert!(parse_params("alpha=2").is_err());
         assert!(parse_params("bogus=1").is_err());

@@ -8,7 +8,7 @@
 //! verdict is compared with the declared type and range; a refusal names
 //! the parameter and leaves every stored value as it was.
 
-use darling_grasp::ros::feasibility::params::{self, LEARNING};
+use darling_grasp::ros::feasibility::params;
 use darling_grasp::ros::gripper_sim::params as sim_params;
 use darling_grasp::ros::param_store::{ParamSpec, ParamStore, Range};
 use proptest::prelude::*;
@@ -34,6 +34,16 @@ const NAMES: &[&str] = &[
     "bin_size",
     "max_depth",
     "max_split_dims",
+    "variant",
+    "tau_contradicted",
+    "answer_neighbours",
+    "answer_min_new",
+    "change_z",
+    "change_size",
+    "alarm_z",
+    "alarm_window",
+    "episode_gap",
+    "reached_window",
     "outcome_topics",
     "feasibility_service",
     "map_topic_prefix",
@@ -180,7 +190,7 @@ fn apply(
         match params::learner_params(store, &checked) {
             Ok(p) => joint = Some(p),
             Err(reason) => {
-                check_reason(&reason, &LEARNING)?;
+                check_reason(&reason, &params::learning_names())?;
                 refused = true;
             }
         }
@@ -245,7 +255,7 @@ fn params() {
             sound(&store)?;
             if feasibility && let Err(reason) = params::learner_params(&store, &[]) {
                 // The node refuses to start on these; nothing to set.
-                return check_reason(&reason, &LEARNING);
+                return check_reason(&reason, &params::learning_names());
             }
             for set in sets {
                 let changes: Vec<(String, ParameterValue)> = match set {

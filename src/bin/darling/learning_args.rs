@@ -4,7 +4,7 @@
 //! given over the paper's defaults and runs the core's single validation.
 
 use anyhow::Context;
-use darling_grasp::core::{LearnerParams, LearnerValidParams, Variant};
+use darling_grasp::core::{ImprovedRules, LearnerParams, LearnerValidParams, Variant};
 
 /// Flags for every learning parameter; unset flags keep the paper's defaults.
 #[derive(Debug, Clone, Default, clap::Args)]
@@ -52,6 +52,30 @@ pub struct LearningArgs {
     /// when at least this many of the nearest are new, in [1, K]. [default: 3]
     #[arg(long, value_name = "N")]
     pub answer_min_new: Option<usize>,
+    /// Improved variant: sets one constant of its change test, change alarm or
+    /// neighbourhood size, e.g. `--rule alarm_z=5` (repeatable; `darling rules`
+    /// lists them with their defaults and ranges).
+    #[arg(long = "rule", value_name = "NAME=VALUE", value_parser = parse_rule)]
+    pub rules: Vec<(String, f64)>,
+}
+
+/// One `--rule NAME=VALUE`, its name known and its value a number; the range
+/// is checked with the other parameters.
+fn parse_rule(text: &str) -> Result<(String, f64), String> {
+    let (name, value) = text
+        .split_once('=')
+        .ok_or_else(|| format!("'{text}' is not NAME=VALUE"))?;
+    if ImprovedRules::spec(name).is_none() {
+        let names: Vec<&str> = ImprovedRules::SPECS.iter().map(|s| s.name).collect();
+        return Err(format!(
+            "no rule is called '{name}' (rules: {})",
+            names.join(", ")
+        ));
+    }
+    let value = value
+        .parse::<f64>()
+        .map_err(|_| format!("{name}: '{value}' is not a number"))?;
+    Ok((name.to_string(), value))
 }
 
 impl LearningArgs {
@@ -77,6 +101,10 @@ impl LearningArgs {
             answer_neighbours,
             answer_min_new
         );
-        p.check().context("invalid learning parameter")
+        let mut rules = ImprovedRules::default();
+        for (name, value) in &self.rules {
+            rules.set(name, *value).context("invalid rule")?;
+        }
+        p.rules(rules).check().context("invalid learning parameter")
     }
 }

@@ -34,6 +34,8 @@ enum Command {
     Recover(state::RecoverArgs),
     /// Check a state directory: every journal entry intact, restore equal to a full replay.
     Verify(state::VerifyArgs),
+    /// List the improved variant's rule constants (set them with `--rule NAME=VALUE`).
+    Rules,
 }
 
 fn main() -> ExitCode {
@@ -45,6 +47,7 @@ fn main() -> ExitCode {
         Command::Import(args) => state::import(args),
         Command::Recover(args) => state::recover(args),
         Command::Verify(args) => state::verify(args),
+        Command::Rules => print_rules(),
     };
     match result {
         Ok(()) => ExitCode::SUCCESS,
@@ -62,4 +65,21 @@ fn is_broken_pipe(err: &anyhow::Error) -> bool {
         e.downcast_ref::<std::io::Error>()
             .is_some_and(|io| io.kind() == std::io::ErrorKind::BrokenPipe)
     })
+}
+
+/// One line per rule constant: name, default, range, then what it sets.
+/// Written through a locked stdout so that a closed pipe (`| head`) is an
+/// error `main` treats as success, not a panic.
+fn print_rules() -> anyhow::Result<()> {
+    use std::io::Write;
+    let mut out = std::io::stdout().lock();
+    for rule in darling_grasp::core::ImprovedRules::SPECS {
+        writeln!(
+            out,
+            "{:<20} {:>6} {:<14} {}",
+            rule.name, rule.default, rule.range, rule.description
+        )?;
+    }
+    out.flush()?;
+    Ok(())
 }

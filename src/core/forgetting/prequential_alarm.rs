@@ -13,55 +13,50 @@
 //! within its own neighbourhood are deleted at once, as a positive change
 //! test would.
 //!
-//! Deleting reaches the [`REACH`]·m nearest, not only eq. 4's m: the
+//! Deleting reaches the `alarm_reach`·m nearest, not only eq. 4's m: the
 //! change is known, and m is small (β·N, about 8), so the m nearest alone
 //! clear an old region at the pace of its sampling. Twice that still stays
 //! inside the region the new observation samples (the locality tests of
 //! `forgetting` and `tests/core_improved.rs` hold; four times does not).
 //!
 //! Only observations inside the store's support count and act: those whose
-//! m-th neighbour is no farther than [`SUPPORT`] times the typical distance.
+//! m-th neighbour is no farther than `alarm_support` times the typical distance.
 //! The first observations of a newly sampled region are far from every
 //! stored exemplar; their misses say nothing about change, and their
 //! neighbourhoods reach into regions they know nothing of.
 
-/// How much farther than typical (in distance) an observation's m-th
-/// neighbour may be for it to count as inside the store's support.
-pub const SUPPORT: f64 = 2.0;
+use crate::core::ImprovedRules;
 
-/// Under an alarm, the older contradicting exemplars among this many times
-/// m nearest are deleted (2·m: jam mean error 0.031 → 0.023 on the drift
-/// streams; 4·m reaches outside a changed patch).
-pub const REACH: usize = 2;
+// The constants (the `alarm_*` and `episode_*` rules) are parameters,
+// documented with their defaults in `ImprovedRules`.
 
-/// z above which recent misses count as a change: stationary label noise
-/// at a 15 % miss rate crosses it about once per 30 000 windows.
-pub const Z_ALARM: f64 = 4.0;
-
-/// Supported observations the recent miss rate is taken over: ⌈1/(2β)⌉,
-/// half the time in which new observations reach each exemplar once.
-pub fn window(beta: f64) -> usize {
-    (0.5 / beta).ceil() as usize
+/// Supported observations the recent miss rate is taken over:
+/// ⌈`alarm_window`/β⌉ (default ⌈1/(2β)⌉, half the time in which new
+/// observations reach each exemplar once).
+pub fn window(rules: &ImprovedRules, beta: f64) -> usize {
+    ImprovedRules::per_beta(rules.alarm_window(), beta)
 }
 
 /// Rate at which the baseline follows the misses that leave the window:
-/// over ten windows.
-pub fn baseline_rate(beta: f64) -> f64 {
-    1.0 / (10 * window(beta)) as f64
+/// over `alarm_memory` windows (default ten).
+pub fn baseline_rate(rules: &ImprovedRules, beta: f64) -> f64 {
+    1.0 / (rules.alarm_memory() * window(rules, beta)) as f64
 }
 
-/// Quiet observations (no raised alarm) that end a change episode, ⌈3/β⌉:
-/// an alarm raised sooner again belongs to the same change.
-pub fn episode_gap(beta: f64) -> usize {
-    (3.0 / beta).ceil() as usize
+/// Quiet observations (no raised alarm) that end a change episode,
+/// ⌈`episode_gap`/β⌉ (default ⌈3/β⌉): an alarm raised sooner again belongs
+/// to the same change.
+pub fn episode_gap(rules: &ImprovedRules, beta: f64) -> usize {
+    ImprovedRules::per_beta(rules.episode_gap(), beta)
 }
 
 /// Observations for which the evidence since a change takes precedence
-/// where it covers a query, ⌈10/β⌉: by then new observations have reached
-/// every exemplar of a sampled region about ten times (m = β·N each), so
-/// what is older and still stored there has been confirmed, not overruled.
-pub fn episode_horizon(beta: f64) -> usize {
-    (10.0 / beta).ceil() as usize
+/// where it covers a query, ⌈`episode_horizon`/β⌉ (default ⌈10/β⌉): by then
+/// new observations have reached every exemplar of a sampled region about
+/// ten times (m = β·N each), so what is older and still stored there has
+/// been confirmed, not overruled.
+pub fn episode_horizon(rules: &ImprovedRules, beta: f64) -> usize {
+    ImprovedRules::per_beta(rules.episode_horizon(), beta)
 }
 
 /// A change episode: ids of the observation at which the alarm was first
@@ -145,12 +140,13 @@ impl PrequentialAlarm {
     }
 
     /// Whether an observation whose m-th neighbour lies at squared distance
-    /// `d2_m` is inside the support; updates the typical radius with rate `rate`.
-    pub fn supported(&mut self, d2_m: f64, rate: f64) -> bool {
+    /// `d2_m` is inside the support (within `support` times the typical
+    /// distance); updates the typical radius with rate `rate`.
+    pub fn supported(&mut self, d2_m: f64, rate: f64, support: f64) -> bool {
         let ln = d2_m.max(f64::MIN_POSITIVE).ln();
         let typical = *self.log_d2_m.get_or_insert(ln);
         self.log_d2_m = Some(typical + rate * (ln - typical));
-        ln <= typical + 2.0 * SUPPORT.ln()
+        ln <= typical + 2.0 * support.ln()
     }
 
     /// Records whether a supported observation was `missed`, in a window of
@@ -172,9 +168,9 @@ impl PrequentialAlarm {
     /// Follows the change episode after observation `id`: one starts where
     /// the alarm is raised after [`episode_gap`] quiet observations, and
     /// ends [`episode_horizon`] observations after its start.
-    pub fn track_episode(&mut self, id: u64, beta: f64) {
-        if self.raised() {
-            let quiet = |e: &Episode| id.saturating_sub(e.last_raised) > episode_gap(beta) as u64;
+    pub fn track_episode(&mut self, id: u64, rules: &ImprovedRules, beta: f64) {
+        if self.raised(rules.alarm_z()) {
+            let quiet = |e: &Episode| id.saturating_sub(e.last_raised) > episode_gap(rules, beta) as u64;
             match &mut self.episode {
                 Some(e) if !quiet(e) => e.last_raised = id,
                 _ => {
@@ -185,7 +181,7 @@ impl PrequentialAlarm {
                 }
             }
         }
-        let over = |e: &Episode| id.saturating_sub(e.start) > episode_horizon(beta) as u64;
+        let over = |e: &Episode| id.saturating_sub(e.start) > episode_horizon(rules, beta) as u64;
         if self.episode.as_ref().is_some_and(over) {
             self.episode = None;
         }
@@ -196,8 +192,8 @@ impl PrequentialAlarm {
         self.episode
     }
 
-    /// Whether the recent misses are significantly above the baseline.
-    pub fn raised(&self) -> bool {
+    /// Whether the recent misses are significantly above the baseline (z above `z`).
+    pub fn raised(&self, z: f64) -> bool {
         let (Some(base), n) = (self.baseline, self.recent.len()) else {
             return false;
         };
@@ -205,7 +201,7 @@ impl PrequentialAlarm {
         // A rate estimated as 0 still has a miss in it now and then.
         let p = base.max(1.0 / n);
         let recent = f64::from(self.misses) / n;
-        (recent - p) / (p * (1.0 - p) / n).sqrt() > Z_ALARM
+        (recent - p) / (p * (1.0 - p) / n).sqrt() > z
     }
 }
 
@@ -213,18 +209,21 @@ impl PrequentialAlarm {
 mod tests {
     use super::*;
 
+    /// The default `alarm_z`.
+    const Z: f64 = 4.0;
+
     #[test]
     fn a_jump_in_misses_raises_it_and_steady_noise_does_not() {
         let mut alarm = PrequentialAlarm::default();
         for i in 0..1000 {
             alarm.record(i % 7 == 0, 50, 0.002);
-            assert!(!alarm.raised(), "steady 14 % misses raised it at {i}");
+            assert!(!alarm.raised(Z), "steady 14 % misses raised it at {i}");
         }
         // A jam: most predictions fail from now on.
         for _ in 0..15 {
             alarm.record(true, 50, 0.002);
         }
-        assert!(alarm.raised());
+        assert!(alarm.raised(Z));
     }
 
     #[test]
@@ -236,18 +235,18 @@ mod tests {
         for _ in 0..4 {
             alarm.record(true, 50, 0.002);
         }
-        assert!(!alarm.raised(), "4 in 50 against a floor of 1 in 50");
+        assert!(!alarm.raised(Z), "4 in 50 against a floor of 1 in 50");
         for _ in 0..3 {
             alarm.record(true, 50, 0.002);
         }
-        assert!(alarm.raised());
+        assert!(alarm.raised(Z));
     }
 
     #[test]
     fn parts_round_trip() {
         let mut alarm = PrequentialAlarm::default();
         for i in 0..120 {
-            alarm.supported(1e-3 * f64::from(i % 5 + 1), 0.01);
+            alarm.supported(1e-3 * f64::from(i % 5 + 1), 0.01, 2.0);
             alarm.record(i % 3 == 0, 50, 0.002);
         }
         let parts = alarm.to_parts();
@@ -267,7 +266,7 @@ mod tests {
         let mut id = 0;
         let step = |alarm: &mut PrequentialAlarm, id: &mut u64, missed: bool| {
             alarm.record(missed, 50, 0.002);
-            alarm.track_episode(*id, beta);
+            alarm.track_episode(*id, &ImprovedRules::default(), beta);
             *id += 1;
         };
         for _ in 0..500 {
@@ -289,7 +288,7 @@ mod tests {
         assert_eq!(alarm.episode().map(|e| e.start), Some(first.start));
         assert!(alarm.episode().unwrap().last_raised > first.last_raised);
         // Quiet for the rest of the horizon: over.
-        while id <= first.start + episode_horizon(beta) as u64 + 1 {
+        while id <= first.start + episode_horizon(&ImprovedRules::default(), beta) as u64 + 1 {
             step(&mut alarm, &mut id, false);
         }
         assert_eq!(alarm.episode(), None);
@@ -307,9 +306,9 @@ mod tests {
     fn far_observations_are_outside_the_support() {
         let mut alarm = PrequentialAlarm::default();
         for _ in 0..100 {
-            assert!(alarm.supported(1e-4, 0.01));
+            assert!(alarm.supported(1e-4, 0.01, 2.0));
         }
-        assert!(alarm.supported(3.9e-4, 0.01));
-        assert!(!alarm.supported(1e-2, 0.01));
+        assert!(alarm.supported(3.9e-4, 0.01, 2.0));
+        assert!(!alarm.supported(1e-2, 0.01, 2.0));
     }
 }

@@ -15,11 +15,14 @@
 
 use std::collections::VecDeque;
 
+use crate::core::ImprovedRules;
+
 const NEVER: u64 = u64::MAX;
 
-/// Observations an exemplar stays counted after it was last reached.
-pub fn window(beta: f64) -> u64 {
-    (3.0 / beta).ceil() as u64
+/// Observations an exemplar stays counted after it was last reached,
+/// ⌈`reached_window`/β⌉ (default 3).
+pub fn window(rules: &ImprovedRules, beta: f64) -> u64 {
+    ImprovedRules::per_beta(rules.reached_window(), beta) as u64
 }
 
 /// Per-slot time of last reach and the count of slots reached within the window.

@@ -30,7 +30,7 @@ use super::{
     endpoints::{Endpoints, FeasibilityServer},
     image,
     ingest::SequenceWatch,
-    params::{self, LEARNING},
+    params::{self, is_learning},
     persistence::{self, Durability},
     state::{FeasibilityState, MAX_UNLEARNED, RebuildJob, Rejection},
     writer::{Batch, Done, Pending},
@@ -172,7 +172,7 @@ impl Shared {
                 checked.push((name.clone(), store.check(name, value, false)?));
             }
         }
-        let learning_changed = checked.iter().any(|(n, _)| LEARNING.contains(&n.as_str()));
+        let learning_changed = checked.iter().any(|(n, _)| is_learning(n));
         let new_params = params::learner_params(&self.store.borrow(), &checked)?;
         {
             let mut store = self.store.borrow_mut();

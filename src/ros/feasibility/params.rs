@@ -4,8 +4,8 @@
 use ros2_client::ParameterValue;
 
 use super::state::DEFAULT_MAX_SOURCES;
-use crate::core::params::{COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
-use crate::core::{LearnerParams, LearnerValidParams, Variant};
+use crate::core::params::{ANSWER_NEIGHBOURS_LIMIT, COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
+use crate::core::{ImprovedRules, LearnerParams, LearnerValidParams, RuleSpec, Variant};
 use crate::ros::param_store::{ParamSpec, ParamStore, Range, display_value};
 
 /// The node's learning rules unless `variant` is set: the improved variant,
@@ -14,9 +14,25 @@ use crate::ros::param_store::{ParamSpec, ParamStore, Range, display_value};
 /// algorithm.
 pub const NODE_VARIANT: Variant = Variant::Improved;
 
-/// Names of the parameters that feed [`LearnerParams`]; a change to any of
-/// them relabels every map (rebuild in the background).
-pub const LEARNING: [&str; 12] = [
+/// Whether the parameter called `name` feeds [`LearnerParams`]; a change to
+/// any of them relabels every map (rebuild in the background).
+pub fn is_learning(name: &str) -> bool {
+    LEARNING.contains(&name) || ImprovedRules::spec(name).is_some()
+}
+
+/// Names of every parameter that feeds [`LearnerParams`], the rule
+/// constants included: a refusal of the joint check names one of them.
+pub fn learning_names() -> Vec<&'static str> {
+    LEARNING
+        .iter()
+        .copied()
+        .chain(ImprovedRules::SPECS.iter().map(|s| s.name))
+        .collect()
+}
+
+/// Names of the parameters that feed [`LearnerParams`], besides the
+/// improved variant's rule constants ([`ImprovedRules::SPECS`]).
+const LEARNING: [&str; 14] = [
     "alpha",
     "p_min",
     "p_max",
@@ -29,6 +45,8 @@ pub const LEARNING: [&str; 12] = [
     "max_split_dims",
     "variant",
     "tau_contradicted",
+    "answer_neighbours",
+    "answer_min_new",
 ];
 
 fn double(
@@ -168,6 +186,61 @@ pub fn specs() -> Vec<ParamSpec> {
             "Improved variant: forgetting rate of a neighbour whose outcome the new one contradicts",
             "(0, 1]",
         ),
+        integer(
+            "answer_neighbours",
+            d.answer_neighbours() as i64,
+            1,
+            ANSWER_NEIGHBOURS_LIMIT as i64,
+            "Improved variant: stored trials nearest the query behind each answer",
+        ),
+        ParamSpec {
+            name: "answer_min_new",
+            description: "Improved variant: after a detected change, an answer counts only the trials since \
+                          the change when at least this many of the answer_neighbours nearest are new",
+            constraints: "[1, answer_neighbours]",
+            read_only: false,
+            range: Range::Integer {
+                from: 1,
+                to: ANSWER_NEIGHBOURS_LIMIT as i64,
+            },
+            default: ParameterValue::Integer(d.answer_min_new() as i64),
+        },
+    ]
+    .into_iter()
+    .chain(ImprovedRules::SPECS.iter().map(rule_spec))
+    .chain(wiring())
+    .collect()
+}
+
+/// A rule constant of the improved variant ([`ImprovedRules`]) as a ROS parameter.
+fn rule_spec(rule: &'static RuleSpec) -> ParamSpec {
+    ParamSpec {
+        name: rule.name,
+        description: rule.description,
+        constraints: rule.range,
+        read_only: false,
+        range: if rule.count {
+            Range::Integer {
+                from: rule.low as i64,
+                to: rule.high as i64,
+            }
+        } else {
+            Range::Double {
+                from: rule.low,
+                to: rule.high,
+            }
+        },
+        default: if rule.count {
+            ParameterValue::Integer(rule.default as i64)
+        } else {
+            ParameterValue::Double(rule.default)
+        },
+    }
+}
+
+/// The node's wiring: topics, state, images; none of them changes learning.
+fn wiring() -> Vec<ParamSpec> {
+    vec![
         read_only(
             "outcome_topics",
             ParameterValue::StringArray(vec!["grasp_outcomes".into()]),
@@ -323,6 +396,15 @@ pub fn learner_params(
         .unwrap_or("")
         .parse::<Variant>()
         .map_err(|e| e.to_string())?;
+    let mut rules = ImprovedRules::default();
+    for rule in ImprovedRules::SPECS {
+        let value = if rule.count {
+            get_i(rule.name) as f64
+        } else {
+            get_f(rule.name)
+        };
+        rules.set(rule.name, value).map_err(|e| e.to_string())?;
+    }
     LearnerParams::default()
         .alpha(get_f("alpha"))
         .p_min(get_f("p_min"))
@@ -336,6 +418,9 @@ pub fn learner_params(
         .max_split_dims(count("max_split_dims"))
         .variant(variant)
         .tau_contradicted(get_f("tau_contradicted"))
+        .answer_neighbours(count("answer_neighbours"))
+        .answer_min_new(count("answer_min_new"))
+        .rules(rules)
         .check()
         .map_err(|e| {
             // The core's reason, then how each changed parameter is declared,
