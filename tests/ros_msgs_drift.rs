@@ -127,6 +127,7 @@ fn sample_candidate() -> GraspCandidate {
         p_lower: 0.7,
         p_upper: 0.9,
         support: 12,
+        evidence: GraspCandidate::EVIDENCE_SOURCE,
     }
 }
 
@@ -146,6 +147,15 @@ fn grasp_outcome_matches_msg() {
 fn grasp_candidate_matches_msg() {
     let idl = read_idl("msg/GraspCandidate.msg");
     assert_same("GraspCandidate.msg", &idl[0], &sample_candidate());
+    let file: Vec<(String, String, String)> = idl[0].constants.clone();
+    let rust: Vec<(String, String, String)> = [
+        ("EVIDENCE_FLEET", GraspCandidate::EVIDENCE_FLEET),
+        ("EVIDENCE_SOURCE", GraspCandidate::EVIDENCE_SOURCE),
+    ]
+    .iter()
+    .map(|(n, v)| ("uint8".to_owned(), (*n).to_owned(), v.to_string()))
+    .collect();
+    assert_eq!(file, rust);
 }
 
 #[test]
@@ -182,6 +192,11 @@ fn grasp_feasibility_status_constants_match_srv() {
         (
             "STATUS_UNKNOWN_MODE",
             GraspFeasibilityResponse::STATUS_UNKNOWN_MODE,
+        ),
+        ("STATUS_BAD_SOURCE", GraspFeasibilityResponse::STATUS_BAD_SOURCE),
+        (
+            "STATUS_UNKNOWN_SOURCE",
+            GraspFeasibilityResponse::STATUS_UNKNOWN_SOURCE,
         ),
     ];
     let file: Vec<(String, u8)> = idl[1]

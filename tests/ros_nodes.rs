@@ -204,6 +204,7 @@ async fn ask(
         orientation: orientation.into(),
         approach: approach.into(),
         mode: GraspFeasibilityRequest::MODE_EXPLOIT,
+        source: String::new(),
     };
     for _ in 0..5 {
         if let Ok(Ok(r)) =

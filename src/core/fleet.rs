@@ -21,8 +21,7 @@
 //! the improved variant's change alarm deleted healthy evidence for them.
 
 pub mod departure;
-
-use std::collections::HashMap;
+pub mod sources;
 
 use thiserror::Error;
 
@@ -32,6 +31,7 @@ use super::learner::Learner;
 use super::params::LearnerValidParams;
 
 pub use departure::{Departure, DepartureTest, Direction, Transition};
+pub use sources::{FleetParts, FleetSources, Routed, SourceParts};
 
 /// Why a fleet observation or question was refused.
 #[derive(Debug, Clone, PartialEq, Error)]
@@ -200,23 +200,11 @@ pub struct FleetObserved {
     pub shared: bool,
 }
 
-#[derive(Debug, Clone)]
-struct SourceMap {
-    name: String,
-    own: Learner,
-    test: DepartureTest,
-    /// Mispredicted outcomes held back from the shared map while suspicious.
-    held: Vec<(Vec<f64>, bool)>,
-}
-
 /// One selection map learned from many sources; see the module docs.
 #[derive(Debug, Clone)]
 pub struct FleetMap {
     shared: Learner,
-    sources: Vec<SourceMap>,
-    index: HashMap<String, usize>,
-    fleet_rate: f64,
-    params: FleetValidParams,
+    sources: FleetSources,
 }
 
 impl FleetMap {
@@ -228,108 +216,51 @@ impl FleetMap {
     ) -> Result<Self, CoreError> {
         Ok(Self {
             shared: Learner::new(dims, learner)?,
-            sources: Vec::new(),
-            index: HashMap::new(),
-            fleet_rate: 0.0,
-            params,
+            sources: FleetSources::new(params),
         })
     }
 
     /// Scores the outcome against the shared map, then lets the source's own
     /// map learn it, and the shared map unless the source has departed or
-    /// the outcome is held back (see the module docs).
+    /// the outcome is held back (see the module docs). The source's trial
+    /// count on this map stands for the outcome's id.
     pub fn observe(
         &mut self,
         source: &str,
         location: &[f64],
         success: bool,
     ) -> Result<FleetObserved, FleetError> {
-        let scored_miss = match self.shared.tree() {
-            Some(_) => Some(self.shared.predict(location)?.feasible != success),
-            None => None,
-        };
-        let i = self.source_index(source)?;
-        let rate = self.rate_of_others(i);
-        let params = self.params;
-        let entry = &mut self.sources[i];
-        entry.own.observe_and_rebuild(location, success)?;
-        let transition = match scored_miss {
-            Some(miss) => entry.test.record(location, success, miss, rate, &params),
-            None => Transition::None,
-        };
-        let to_shared = match (entry.test.departure(), scored_miss) {
-            (Some(_), _) => {
-                entry.held.clear();
-                Vec::new()
-            }
-            (None, Some(true))
-                if entry.test.suspicious(rate, &params) && entry.held.len() < params.window() =>
-            {
-                entry.held.push((location.to_vec(), success));
-                Vec::new()
-            }
-            _ => {
-                let mut out = std::mem::take(&mut entry.held);
-                out.push((location.to_vec(), success));
-                out
-            }
-        };
-        let shared = !to_shared.is_empty();
-        for (x, outcome) in &to_shared {
+        let id = self.sources.own(source).map_or(1, |l| l.observations() + 1);
+        let routed = self
+            .sources
+            .observe(&self.shared, source, id, location, success)?;
+        for (x, outcome) in &routed.to_shared {
             self.shared.observe_and_rebuild(x, *outcome)?;
         }
-        if let (Some(miss), None) = (scored_miss, self.sources[i].test.departure()) {
-            self.fleet_rate += (f64::from(u8::from(miss)) - self.fleet_rate) / params.rate_memory() as f64;
-        }
-        Ok(FleetObserved { transition, shared })
-    }
-
-    /// The miss rate a source is judged against: the higher of the fleet's
-    /// long-run rate and that of the other sources' windows that have not
-    /// departed (when they hold one window's worth), so that a change every
-    /// source sees raises the bar at once.
-    fn rate_of_others(&self, me: usize) -> f64 {
-        let (misses, n) = self
-            .sources
-            .iter()
-            .enumerate()
-            .filter(|(j, s)| *j != me && s.test.departure().is_none())
-            .map(|(_, s)| s.test.window_counts())
-            .fold((0, 0), |(m, n), (dm, dn)| (m + dm, n + dn));
-        if n >= self.params.window() {
-            self.fleet_rate.max(misses as f64 / n as f64)
-        } else {
-            self.fleet_rate
-        }
+        Ok(FleetObserved {
+            transition: routed.transition,
+            shared: !routed.to_shared.is_empty(),
+        })
     }
 
     /// Predicts for `source` (`None`: the fleet): from the source's own map
     /// while it has departed, from the shared map otherwise.
     pub fn predict(&self, source: Option<&str>, query: &[f64]) -> Result<FleetPrediction<'_>, CoreError> {
-        match source.and_then(|s| self.departed_source(s)) {
-            Some(own) => Ok(FleetPrediction {
-                prediction: own.predict(query)?,
-                evidence: Evidence::Source,
-            }),
-            None => Ok(FleetPrediction {
-                prediction: self.shared.predict(query)?,
-                evidence: Evidence::Fleet,
-            }),
-        }
+        let (learner, evidence) = self.sources.answerer(&self.shared, source);
+        Ok(FleetPrediction {
+            prediction: learner.predict(query)?,
+            evidence,
+        })
     }
 
     /// The departure in force for `source`, if any.
     pub fn departure(&self, source: &str) -> Option<&Departure> {
-        self.index
-            .get(source)
-            .and_then(|&i| self.sources[i].test.departure())
+        self.sources.departure(source)
     }
 
     /// Every departed source with its departure.
     pub fn departures(&self) -> impl Iterator<Item = (&str, &Departure)> {
-        self.sources
-            .iter()
-            .filter_map(|s| s.test.departure().map(|d| (s.name.as_str(), d)))
+        self.sources.departures()
     }
 
     /// The shared map's learner.
@@ -339,44 +270,23 @@ impl FleetMap {
 
     /// A source's own learner, if the source is known.
     pub fn own(&self, source: &str) -> Option<&Learner> {
-        self.index.get(source).map(|&i| &self.sources[i].own)
+        self.sources.own(source)
     }
 
     /// Sources known.
     pub fn source_count(&self) -> usize {
-        self.sources.len()
+        self.sources.source_count()
     }
 
     /// The fleet-wide rate at which the shared map mispredicts new outcomes.
     pub fn fleet_rate(&self) -> f64 {
-        self.fleet_rate
+        self.sources.fleet_rate()
     }
+}
 
-    fn departed_source(&self, source: &str) -> Option<&Learner> {
-        let entry = &self.sources[*self.index.get(source)?];
-        entry.test.departure().map(|_| &entry.own)
-    }
-
-    fn source_index(&mut self, source: &str) -> Result<usize, FleetError> {
-        if let Some(&i) = self.index.get(source) {
-            return Ok(i);
-        }
-        if self.sources.len() >= self.params.max_sources() {
-            return Err(FleetError::TooManySources {
-                name: source.chars().take(64).collect(),
-                max: self.params.max_sources(),
-            });
-        }
-        let own = Learner::new(self.shared.dims(), self.shared.params().clone())?;
-        self.sources.push(SourceMap {
-            name: source.to_owned(),
-            own,
-            test: DepartureTest::new(),
-            held: Vec::new(),
-        });
-        self.index.insert(source.to_owned(), self.sources.len() - 1);
-        Ok(self.sources.len() - 1)
-    }
+/// A name as quoted in errors: cut to 64 characters.
+fn echo(name: &str) -> String {
+    name.chars().take(64).collect()
 }
 
 #[cfg(test)]

@@ -194,25 +194,42 @@ impl SelectionMaps {
         orientation: Option<&str>,
         approach: Option<&str>,
     ) -> Result<Vec<Candidate<'_>>, CoreError> {
+        let ranked = self.rank_with(description, orientation, approach, |_, m| m.learner())?;
+        Ok(ranked.into_iter().map(|(_, c)| c).collect())
+    }
+
+    /// [`rank`](Self::rank), with each map's answer read from the learner
+    /// `learner_of(index, map)` picks (a fleet's per-source learner, say);
+    /// each candidate comes with its map's index.
+    pub fn rank_with<'a>(
+        &'a self,
+        description: &[f64],
+        orientation: Option<&str>,
+        approach: Option<&str>,
+        learner_of: impl Fn(usize, &'a SelectionMap) -> &'a Learner,
+    ) -> Result<Vec<(usize, Candidate<'a>)>, CoreError> {
         check_point(description, self.description.len())?;
-        let wanted = |m: &&SelectionMap| {
+        let wanted = |m: &SelectionMap| {
             orientation.is_none_or(|o| o == m.orientation) && approach.is_none_or(|a| a == m.approach)
         };
         let mut location = Vec::new();
-        let mut out: Vec<Candidate<'_>> = Vec::new();
-        for map in self.maps.iter().filter(wanted) {
+        let mut out: Vec<(usize, Candidate<'a>)> = Vec::new();
+        for (i, map) in self.maps.iter().enumerate().filter(|(_, m)| wanted(m)) {
             map.project(description, &mut location);
-            let prediction = map.learner.predict(&location)?;
-            out.push(Candidate {
-                orientation: &map.orientation,
-                approach: &map.approach,
-                prediction,
-            });
+            let prediction = learner_of(i, map).predict(&location)?;
+            out.push((
+                i,
+                Candidate {
+                    orientation: &map.orientation,
+                    approach: &map.approach,
+                    prediction,
+                },
+            ));
         }
         if out.is_empty() {
             return Err(unknown(orientation.unwrap_or("*"), approach.unwrap_or("*")));
         }
-        out.sort_by(|a, b| {
+        out.sort_by(|(_, a), (_, b)| {
             rank_key(&b.prediction)
                 .partial_cmp(&rank_key(&a.prediction))
                 .unwrap_or(std::cmp::Ordering::Equal)

@@ -6,7 +6,7 @@ use std::path::{Path, PathBuf};
 
 use rusqlite::{Connection, OpenFlags, OptionalExtension, params};
 
-use super::entry::{Entry, OutcomeRecord, params_text, parse_params};
+use super::entry::{Entry, OutcomeRecord, parse_fleet, parse_params};
 use super::snapshot::{SNAPSHOT_VERSION, Snapshot};
 
 /// Schema version in `meta`; a database of another version is refused.
@@ -302,7 +302,7 @@ impl StateDb {
                         None::<String>,
                         crc
                     ]),
-                    Entry::Params(p) => stmt.execute(params![
+                    Entry::Params(_) | Entry::Fleet(_) => stmt.execute(params![
                         *seq as i64,
                         entry.kind(),
                         None::<String>,
@@ -313,7 +313,7 @@ impl StateDb {
                         None::<f64>,
                         None::<f64>,
                         None::<bool>,
-                        params_text(p),
+                        entry.params_column(),
                         crc
                     ]),
                 };
@@ -489,6 +489,7 @@ fn decode_row(row: &rusqlite::Row<'_>) -> Result<(Entry, u32), String> {
             success: row.get(9).map_err(e)?,
         }),
         1 => Entry::Params(parse_params(&row.get::<_, String>(10).map_err(e)?)?),
+        2 => Entry::Fleet(parse_fleet(&row.get::<_, String>(10).map_err(e)?)?),
         k => return Err(format!("unknown entry kind {k}")),
     };
     Ok((entry, crc))

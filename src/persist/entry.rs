@@ -1,6 +1,7 @@
 //! Journal entries: what changed the learned state, in commit order.
 
 use super::codec::Encoder;
+use crate::core::fleet::{FleetParams, FleetValidParams};
 use crate::core::{LearnerParams, LearnerValidParams};
 
 /// One accepted grasp outcome, as it was learned.
@@ -27,14 +28,26 @@ pub enum Entry {
     Outcome(OutcomeRecord),
     /// Learning parameters changed; forgetting uses them from the next outcome.
     Params(LearnerValidParams),
+    /// The fleet's departure test changed; it judges the next outcome by it.
+    Fleet(FleetValidParams),
 }
 
 impl Entry {
-    /// Journal `kind` column: 0 outcome, 1 parameters.
+    /// Journal `kind` column: 0 outcome, 1 parameters, 2 fleet parameters.
     pub fn kind(&self) -> i64 {
         match self {
             Entry::Outcome(_) => 0,
             Entry::Params(_) => 1,
+            Entry::Fleet(_) => 2,
+        }
+    }
+
+    /// The `params` column: the parameters as text, `None` for an outcome.
+    pub fn params_column(&self) -> Option<String> {
+        match self {
+            Entry::Outcome(_) => None,
+            Entry::Params(p) => Some(params_text(p)),
+            Entry::Fleet(f) => Some(fleet_text(f)),
         }
     }
 
@@ -58,6 +71,10 @@ impl Entry {
             Entry::Params(p) => {
                 e.u8(1);
                 e.str(&params_text(p));
+            }
+            Entry::Fleet(f) => {
+                e.u8(2);
+                e.str(&fleet_text(f));
             }
         }
         crc32fast::hash(&e.buf)
@@ -83,6 +100,51 @@ pub fn params_text(p: &LearnerValidParams) -> String {
         p.variant(),
         p.tau_contradicted()
     )
+}
+
+/// Fleet parameters as `name=value` pairs (see [`params_text`]).
+pub fn fleet_text(f: &FleetValidParams) -> String {
+    format!(
+        "window={};z_raise={};z_clear={};min_misses={};min_rate={};rate_memory={};max_sources={}",
+        f.window(),
+        f.z_raise(),
+        f.z_clear(),
+        f.min_misses(),
+        f.min_rate(),
+        f.rate_memory(),
+        f.max_sources()
+    )
+}
+
+/// Parses [`fleet_text`] back and checks the parameters again.
+pub fn parse_fleet(text: &str) -> Result<FleetValidParams, String> {
+    let mut p = FleetParams::default();
+    for pair in text.split(';') {
+        let (name, value) = pair
+            .split_once('=')
+            .ok_or_else(|| format!("fleet parameter entry '{pair}' is not name=value"))?;
+        let f = || {
+            value
+                .parse::<f64>()
+                .map_err(|_| format!("{name}: '{value}' is not a number"))
+        };
+        let n = || {
+            value
+                .parse::<usize>()
+                .map_err(|_| format!("{name}: '{value}' is not a count"))
+        };
+        match name {
+            "window" => p.window = n()?,
+            "z_raise" => p.z_raise = f()?,
+            "z_clear" => p.z_clear = f()?,
+            "min_misses" => p.min_misses = n()?,
+            "min_rate" => p.min_rate = f()?,
+            "rate_memory" => p.rate_memory = n()?,
+            "max_sources" => p.max_sources = n()?,
+            other => return Err(format!("unknown fleet parameter '{other}'")),
+        }
+    }
+    p.check().map_err(|e| e.to_string())
 }
 
 /// Parses [`params_text`] back and checks the parameters again.
@@ -148,6 +210,15 @@ mod tests {
         assert!(parse_params("variant=other").is_err());
         assert!(parse_params("alpha=2").is_err());
         assert!(parse_params("bogus=1").is_err());
+        let fleet = FleetParams {
+            z_raise: 4.0 + 1.0 / 3.0,
+            ..FleetParams::default()
+        }
+        .check()
+        .unwrap();
+        assert_eq!(parse_fleet(&fleet_text(&fleet)).unwrap(), fleet);
+        assert!(parse_fleet("z_raise=1").is_err(), "below z_clear");
+        assert!(parse_fleet("bogus=1").is_err());
     }
 
     #[test]

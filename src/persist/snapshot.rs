@@ -1,6 +1,10 @@
 //! Snapshots: the learned state after a given journal entry, so a restart
 //! replays only the entries after it.
 
+mod fleet;
+
+pub use fleet::FleetSnapshot;
+
 use super::codec::{Decoder, Encoder};
 use super::entry::{params_text, parse_params};
 use crate::core::LearnerValidParams;
@@ -9,6 +13,10 @@ use crate::core::forgetting::prequential_alarm::{AlarmParts, Episode};
 
 /// Format version of [`Snapshot::encode`]; bumped on any layout change.
 ///
+/// Version 6 adds the fleet ([`FleetSnapshot`]: the departure test's
+/// parameters and every source's own store and test, per map); a version 5
+/// snapshot is read with no per-source state, so after the restart every
+/// source starts agreeing with the fleet and its own map starts empty.
 /// Version 5 adds each store's change episode (the improved variant's
 /// evidence since a change); a version 4 snapshot is read with none, so
 /// after the restart the whole store answers until the alarm is raised
@@ -24,7 +32,7 @@ use crate::core::forgetting::prequential_alarm::{AlarmParts, Episode};
 /// state continues differently from the journal under `variant = improved`,
 /// so the journal (after an older readable snapshot, or from the start) is
 /// replayed instead, once, and the next snapshot is written in this version.
-pub const SNAPSHOT_VERSION: u32 = 5;
+pub const SNAPSHOT_VERSION: u32 = 6;
 
 /// Oldest format version [`Snapshot::decode`] reads.
 pub const OLDEST_READABLE_VERSION: u32 = 2;
@@ -89,6 +97,8 @@ pub struct Snapshot {
     pub maps: Vec<MapSnapshot>,
     /// Every source's remembered trial ids.
     pub sources: Vec<SourceIds>,
+    /// The per-source state; `None` from a snapshot older than version 6.
+    pub fleet: Option<FleetSnapshot>,
 }
 
 impl Snapshot {
@@ -117,6 +127,10 @@ impl Snapshot {
                 e.u64(first);
                 e.u64(last);
             }
+        }
+        e.u8(u8::from(self.fleet.is_some()));
+        if let Some(f) = &self.fleet {
+            fleet::encode(&mut e, f);
         }
         e.buf
     }
@@ -168,6 +182,11 @@ impl Snapshot {
                 seen,
             });
         }
+        let fleet = if version >= 6 && d.bool()? {
+            Some(fleet::decode(&mut d, version)?)
+        } else {
+            None
+        };
         if !d.finished() {
             return Err("trailing bytes after the snapshot".into());
         }
@@ -177,6 +196,7 @@ impl Snapshot {
             accepted,
             maps,
             sources,
+            fleet,
         })
     }
 }
@@ -309,6 +329,7 @@ mod tests {
             accepted: 12,
             maps: Vec::new(),
             sources,
+            fleet: None,
         }
     }
 
@@ -334,7 +355,7 @@ mod tests {
         // Without sources, a snapshot ends in the source count (8 bytes);
         // a version 2 body is the same up to there, then lists single ids.
         let mut body = snapshot(Vec::new()).encode();
-        body.truncate(body.len() - 8);
+        body.truncate(body.len() - 8 - 1); // the source count, version 6's fleet flag
         body[8..12].copy_from_slice(&2u32.to_le_bytes());
         let mut e = Encoder::default();
         e.len(1);
@@ -421,6 +442,7 @@ mod tests {
             }),
         };
         let mut body = with_map(alarm.clone()).encode();
+        body.pop(); // version 6's fleet flag
         let tail = body.split_off(body.len() - 8); // the source count
         body.truncate(body.len() - 17);
         body.extend_from_slice(&tail);
@@ -436,6 +458,7 @@ mod tests {
         // version 5 its episode (17).
         let s = with_map(AlarmParts::default());
         let mut body = s.encode();
+        body.pop(); // version 6's fleet flag
         let tail = body.split_off(body.len() - 8); // the source count
         body.truncate(body.len() - 8 - 2 * 9 - 17);
         body.extend_from_slice(&tail);
@@ -444,10 +467,10 @@ mod tests {
     }
 
     #[test]
-    fn versions_outside_2_to_5_are_passed_over_with_the_reason() {
+    fn versions_outside_2_to_6_are_passed_over_with_the_reason() {
         assert!(unreadable_version(1).contains("older program"));
-        assert!(unreadable_version(6).contains("newer program"));
-        assert!((2..=5).all(readable_version));
-        assert!(!readable_version(1) && !readable_version(6));
+        assert!(unreadable_version(7).contains("newer program"));
+        assert!((2..=6).all(readable_version));
+        assert!(!readable_version(1) && !readable_version(7));
     }
 }

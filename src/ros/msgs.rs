@@ -56,8 +56,17 @@ pub struct GraspCandidate {
     pub p_upper: f64,
     /// Stored exemplars in the region.
     pub support: u32,
+    /// One of the `EVIDENCE_*` constants: whose trials answered.
+    pub evidence: u8,
 }
 impl Message for GraspCandidate {}
+
+impl GraspCandidate {
+    /// Answered from the fleet's shared map.
+    pub const EVIDENCE_FLEET: u8 = 0;
+    /// Answered from the asking source's own trials (it departed from the fleet).
+    pub const EVIDENCE_SOURCE: u8 = 1;
+}
 
 /// `darling_grasp_msgs/srv/GraspFeasibility` request.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -70,6 +79,8 @@ pub struct GraspFeasibilityRequest {
     pub approach: String,
     /// One of the `MODE_*` constants: what `try_index` answers.
     pub mode: u8,
+    /// Who asks (a GraspOutcome source); empty for the fleet's map.
+    pub source: String,
 }
 impl Message for GraspFeasibilityRequest {}
 
@@ -108,6 +119,10 @@ impl GraspFeasibilityResponse {
     pub const STATUS_UNAVAILABLE: u8 = 4;
     /// `mode` is not known.
     pub const STATUS_UNKNOWN_MODE: u8 = 5;
+    /// `source` is longer than `MAX_SOURCE_BYTES`.
+    pub const STATUS_BAD_SOURCE: u8 = 6;
+    /// `source` has reported no outcome yet.
+    pub const STATUS_UNKNOWN_SOURCE: u8 = 7;
 
     /// An error response with no candidates.
     pub fn error(status: u8, message: impl Into<String>) -> Self {

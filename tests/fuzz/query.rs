@@ -48,14 +48,21 @@ fn extents() -> impl Strategy<Value = Vec<f64>> {
 }
 
 fn request() -> impl Strategy<Value = GraspFeasibilityRequest> {
-    (extents(), filter(ORIENTATIONS), filter(APPROACHES)).prop_map(
-        |(object_extents, orientation, approach)| GraspFeasibilityRequest {
-            object_extents,
-            orientation,
-            approach,
-            mode: GraspFeasibilityRequest::MODE_EXPLOIT,
-        },
+    (
+        extents(),
+        filter(ORIENTATIONS),
+        filter(APPROACHES),
+        filter(&["trainer"]),
     )
+        .prop_map(
+            |(object_extents, orientation, approach, source)| GraspFeasibilityRequest {
+                object_extents,
+                orientation,
+                approach,
+                mode: GraspFeasibilityRequest::MODE_EXPLOIT,
+                source,
+            },
+        )
 }
 
 fn encode(r: &GraspFeasibilityRequest) -> Vec<u8> {

@@ -30,3 +30,13 @@ float64 p_upper
 # Number of stored trials behind the interval; 0 means no evidence, unlike a
 # confident failure.
 uint32 support
+
+# Whose trials the evidence above is: the fleet's (every source's, except
+# those that departed from the fleet on this map) or the asking source's own
+# (it departed from the fleet on this map).
+uint8 EVIDENCE_FLEET = 0
+uint8 EVIDENCE_SOURCE = 1
+
+# One of the EVIDENCE_* codes above; EVIDENCE_FLEET whenever the request's
+# source is empty.
+uint8 evidence

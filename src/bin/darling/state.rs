@@ -5,7 +5,7 @@ use std::path::{Path, PathBuf};
 
 use anyhow::{Context, anyhow, bail};
 use clap::Args;
-use darling_grasp::persist::entry::{params_text, parse_params};
+use darling_grasp::persist::entry::{parse_fleet, parse_params};
 use darling_grasp::persist::{Entry, OutcomeRecord, PersistError, StateDb};
 use darling_grasp::ros::feasibility::restore::{Restored, fresh, replay_journal, restore};
 use darling_grasp::ros::feasibility::state::FeasibilityState;
@@ -162,10 +162,15 @@ fn journal_row(seq: u64, entry: &Entry) -> Vec<String> {
             u8::from(o.success).to_string(),
             String::new(),
         ],
-        Entry::Params(p) => {
-            let mut row = vec![seq.to_string(), "params".into()];
+        Entry::Params(_) | Entry::Fleet(_) => {
+            let kind = if matches!(entry, Entry::Params(_)) {
+                "params"
+            } else {
+                "fleet"
+            };
+            let mut row = vec![seq.to_string(), kind.into()];
             row.extend(std::iter::repeat_n(String::new(), 8));
-            row.push(params_text(p));
+            row.push(entry.params_column().unwrap_or_default());
             row
         }
     }
@@ -204,7 +209,8 @@ fn parse_row(r: &csv::StringRecord) -> Result<(u64, Entry), String> {
             },
         }),
         "params" => Entry::Params(parse_params(&r[10])?),
-        other => return Err(format!("kind: expected outcome or params, got {other:?}")),
+        "fleet" => Entry::Fleet(parse_fleet(&r[10])?),
+        other => return Err(format!("kind: expected outcome, params or fleet, got {other:?}")),
     };
     Ok((seq, entry))
 }

@@ -12,11 +12,17 @@ use super::FleetValidParams;
 
 /// One outcome of a source as the fleet's map predicted it.
 #[derive(Debug, Clone, PartialEq)]
-struct Scored {
-    location: Vec<f64>,
-    success: bool,
-    miss: bool,
-    trial: u64,
+pub struct Scored {
+    /// Where it was tried.
+    pub location: Vec<f64>,
+    /// Its outcome.
+    pub success: bool,
+    /// Whether the fleet's map mispredicted it.
+    pub miss: bool,
+    /// The source's outcome count (1-based) on this map at it.
+    pub trial: u64,
+    /// The caller's id of the outcome (the node: its `trial_id`).
+    pub id: u64,
 }
 
 /// Which way a departed source's outcomes differ from the fleet's map.
@@ -38,6 +44,8 @@ pub struct Departure {
     pub region: Vec<(f64, f64)>,
     /// The source's own trial count (1-based) at the first of those misses.
     pub since_trial: u64,
+    /// The caller's id of that first miss (the node: its `trial_id`).
+    pub since_id: u64,
     /// Misses in the window when it was raised.
     pub misses: usize,
     /// The window's length.
@@ -99,23 +107,32 @@ impl DepartureTest {
     /// Whether the window's misses already exceed the fleet's rate by more
     /// than `z_clear` standard deviations: not a departure yet, but the
     /// source's surprising outcomes should wait before the fleet learns them.
-    pub fn suspicious(&self, fleet_rate: f64, params: &FleetValidParams) -> bool {
+    pub fn suspicious(&self, fleet_rate: Option<f64>, params: &FleetValidParams) -> bool {
+        let Some(fleet_rate) = fleet_rate else {
+            return false;
+        };
         !self.recent.is_empty()
             && excess_z(self.misses, self.recent.len(), fleet_rate, params.min_rate()) > params.z_clear()
     }
 
-    /// Records one outcome and whether the fleet's map mispredicted it;
-    /// `fleet_rate` is the fleet-wide miss rate it is judged against.
+    /// Records one outcome (`id` is the caller's) and whether the fleet's
+    /// map mispredicted it; `fleet_rate` is the miss rate it is judged
+    /// against, `None` when there is no fleet to judge it against (no other
+    /// source agrees with the map over a window): then nothing changes but
+    /// the window, so a lone source never departs from itself.
     pub fn record(
         &mut self,
-        location: &[f64],
-        success: bool,
+        outcome: (&[f64], bool, u64),
         miss: bool,
-        fleet_rate: f64,
+        fleet_rate: Option<f64>,
         params: &FleetValidParams,
     ) -> Transition {
+        let (location, success, id) = outcome;
         self.trials += 1;
-        self.push(location, success, miss, params.window());
+        self.push(location, success, miss, id, params.window());
+        let Some(fleet_rate) = fleet_rate else {
+            return Transition::None;
+        };
         if self.recent.len() < params.window() {
             return Transition::None;
         }
@@ -133,7 +150,16 @@ impl DepartureTest {
         }
     }
 
-    fn push(&mut self, location: &[f64], success: bool, miss: bool, window: usize) {
+    /// Drops the oldest outcomes beyond `window` (a shorter window set).
+    pub fn trim(&mut self, window: usize) {
+        while self.recent.len() > window
+            && let Some(old) = self.recent.pop_front()
+        {
+            self.misses -= usize::from(old.miss);
+        }
+    }
+
+    fn push(&mut self, location: &[f64], success: bool, miss: bool, id: u64, window: usize) {
         if self.recent.len() == window
             && let Some(old) = self.recent.pop_front()
         {
@@ -145,6 +171,7 @@ impl DepartureTest {
             success,
             miss,
             trial: self.trials,
+            id,
         });
     }
 
@@ -177,9 +204,71 @@ impl DepartureTest {
             direction,
             region,
             since_trial: chosen.first().map_or(self.trials, |s| s.trial),
+            since_id: chosen.first().map_or(0, |s| s.id),
             misses: self.misses,
             window: self.recent.len(),
         }
+    }
+}
+
+/// Everything that decides a [`DepartureTest`]'s future, for snapshots.
+#[derive(Debug, Clone, PartialEq)]
+pub struct TestParts {
+    /// The window, oldest first.
+    pub recent: Vec<Scored>,
+    /// Outcomes scored so far.
+    pub trials: u64,
+    /// The departure in force.
+    pub departure: Option<Departure>,
+}
+
+impl DepartureTest {
+    /// The test's state (see [`TestParts`]).
+    pub fn to_parts(&self) -> TestParts {
+        TestParts {
+            recent: self.recent.iter().cloned().collect(),
+            trials: self.trials,
+            departure: self.departure.clone(),
+        }
+    }
+
+    /// A test from saved parts over `dims` attributes, after checking that
+    /// a test could have them.
+    pub fn from_parts(parts: TestParts, dims: usize, params: &FleetValidParams) -> Result<Self, String> {
+        if parts.recent.len() > params.window() {
+            return Err(format!(
+                "{} outcomes in a window of {}",
+                parts.recent.len(),
+                params.window()
+            ));
+        }
+        let mut previous = 0;
+        for s in &parts.recent {
+            if s.location.len() != dims || s.location.iter().any(|v| !v.is_finite()) {
+                return Err(format!("outcome {}: not {dims} finite attributes", s.trial));
+            }
+            if s.trial <= previous || s.trial > parts.trials {
+                return Err(format!(
+                    "outcome {} out of order or after the count {}",
+                    s.trial, parts.trials
+                ));
+            }
+            previous = s.trial;
+        }
+        if let Some(d) = &parts.departure
+            && (d.region.len() > dims
+                || d.region
+                    .iter()
+                    .any(|(lo, hi)| lo.is_nan() || hi.is_nan() || lo > hi))
+        {
+            return Err("a departure's region is not a box over the map's attributes".into());
+        }
+        Ok(Self {
+            misses: parts.recent.iter().filter(|s| s.miss).count(),
+            recent: parts.recent.into(),
+            trials: parts.trials,
+            departure: parts.departure,
+        })
     }
 }
 
@@ -207,7 +296,7 @@ mod tests {
         let mut test = DepartureTest::new();
         for i in 0..10_000 {
             // One miss in 20: the fleet's own rate.
-            let t = test.record(&[0.5], true, i % 20 == 0, 0.05, &p);
+            let t = test.record((&[0.5], true, i), i % 20 == 0, Some(0.05), &p);
             assert_eq!(t, Transition::None, "at outcome {i}");
         }
     }
@@ -217,12 +306,12 @@ mod tests {
         let p = params();
         let mut test = DepartureTest::new();
         for _ in 0..p.window() {
-            test.record(&[0.9, 0.5], true, false, 0.05, &p);
+            test.record((&[0.9, 0.5], true, 0), false, Some(0.05), &p);
         }
         let mut raised = None;
         for i in 0..p.window() {
             let x = 0.1 + 0.01 * (i % 10) as f64;
-            if test.record(&[x, 0.5], false, true, 0.05, &p) == Transition::Raised {
+            if test.record((&[x, 0.5], false, 1000 + i as u64), true, Some(0.05), &p) == Transition::Raised {
                 raised = Some(i);
                 break;
             }
@@ -233,6 +322,7 @@ mod tests {
         assert_eq!(d.direction, Direction::SuccessFell);
         assert!(d.region[0].0 >= 0.1 && d.region[0].1 <= 0.2, "{:?}", d.region);
         assert_eq!(d.since_trial, p.window() as u64 + 1);
+        assert_eq!(d.since_id, 1000);
     }
 
     #[test]
@@ -240,13 +330,45 @@ mod tests {
         let p = params();
         let mut test = DepartureTest::new();
         for _ in 0..2 * p.window() {
-            test.record(&[0.1], false, true, 0.05, &p);
+            test.record((&[0.1], false, 0), true, Some(0.05), &p);
         }
         assert!(test.departure().is_some());
-        let cleared =
-            (0..2 * p.window()).any(|_| test.record(&[0.1], true, false, 0.05, &p) == Transition::Cleared);
+        let cleared = (0..2 * p.window())
+            .any(|_| test.record((&[0.1], true, 0), false, Some(0.05), &p) == Transition::Cleared);
         assert!(cleared);
         assert!(test.departure().is_none());
+    }
+
+    #[test]
+    fn without_a_fleet_to_compare_with_nothing_departs() {
+        let p = params();
+        let mut test = DepartureTest::new();
+        for i in 0..4 * p.window() as u64 {
+            assert_eq!(test.record((&[0.1], false, i), true, None, &p), Transition::None);
+        }
+        assert!(test.departure().is_none() && !test.suspicious(None, &p));
+    }
+
+    #[test]
+    fn parts_round_trip_and_bad_ones_are_refused() {
+        let p = params();
+        let mut test = DepartureTest::new();
+        for i in 0..3 * p.window() as u64 {
+            test.record((&[0.1, 0.2], i % 2 == 0, i), i > 50, Some(0.05), &p);
+        }
+        assert!(test.departure().is_some());
+        let parts = test.to_parts();
+        assert_eq!(DepartureTest::from_parts(parts.clone(), 2, &p).unwrap(), test);
+        assert!(
+            DepartureTest::from_parts(parts.clone(), 3, &p).is_err(),
+            "wrong dims"
+        );
+        let mut late = parts.clone();
+        late.trials = 3;
+        assert!(DepartureTest::from_parts(late, 2, &p).is_err(), "after the count");
+        let mut nan = parts;
+        nan.recent[0].location[0] = f64::NAN;
+        assert!(DepartureTest::from_parts(nan, 2, &p).is_err(), "not finite");
     }
 
     #[test]

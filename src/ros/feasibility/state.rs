@@ -10,10 +10,12 @@ use crate::core::{
     Candidate, DarlingTree, LearnerValidParams, Prediction, SelectionMaps, TrainingSet, choose_to_learn,
 };
 mod durable;
+pub mod fleet;
 mod rejection;
 mod trial_ids;
 
 pub use durable::Admitted;
+use fleet::{NodeFleet, evidence_code};
 use rejection::echo;
 /// A name as echoed in messages and logs: cut to 64 characters.
 pub use rejection::echo as echo_name;
@@ -89,6 +91,8 @@ pub struct FeasibilityState {
     /// [`Self::set_max_sources`].
     max_sources: NonZeroUsize,
     params: LearnerValidParams,
+    /// Every map's sources: their own learners and departure tests.
+    fleet: NodeFleet,
     /// Counters for /diagnostics.
     pub counters: Counters,
 }
@@ -99,14 +103,31 @@ impl FeasibilityState {
     pub fn new(params: LearnerValidParams) -> Result<Self, crate::core::CoreError> {
         let maps = SelectionMaps::new(&OBJECT_DESCRIPTION, &selection_map_specs(), &params)?;
         let status = vec![MapStatus::default(); maps.maps().len()];
+        let fleet = NodeFleet::new(maps.maps().len(), default_fleet_params());
         Ok(Self {
             maps,
             status,
             trial_ids: HashMap::new(),
             max_sources: DEFAULT_MAX_SOURCES,
             params,
+            fleet,
             counters: Counters::default(),
         })
+    }
+
+    /// The fleet: every map's sources.
+    pub fn fleet(&self) -> &NodeFleet {
+        &self.fleet
+    }
+
+    /// The departure raises and clears since the last call, oldest first.
+    pub fn take_fleet_events(&mut self) -> Vec<fleet::FleetEvent> {
+        self.fleet.take_events()
+    }
+
+    /// Sets the fleet's departure test from the next outcome on.
+    pub fn set_fleet_params(&mut self, params: crate::core::fleet::FleetValidParams) {
+        self.fleet.set_params(params);
     }
 
     /// Limits the sources whose trial ids are tracked. A source not seen
@@ -235,20 +256,28 @@ impl FeasibilityState {
         self.request_rebuild(map)
     }
 
-    /// Forgets and stores; the map's index when a rebuild is due.
+    /// Routes the outcome through its source's departure test, then
+    /// forgets and stores what the shared map learns now; the map's index
+    /// when a rebuild is due.
     fn observe(&mut self, record: &OutcomeRecord) -> Option<usize> {
-        let map = self.map_index(&record.orientation, &record.approach).ok()?;
-        // Checked when admitted; the core's own checks would only repeat ours.
-        let observed = self
-            .maps
-            .observe(
-                &record.orientation,
-                &record.approach,
-                &record.extents,
-                record.success,
-            )
-            .ok()?;
-        observed.rebuild_due.then_some(map)
+        let index = self.map_index(&record.orientation, &record.approach).ok()?;
+        let map = self.maps.maps().get(index)?;
+        let mut location = Vec::with_capacity(map.attributes().len());
+        map.project(&record.extents, &mut location);
+        let outcome = (
+            record.source.as_str(),
+            record.trial_id,
+            location.as_slice(),
+            record.success,
+        );
+        let routed = self.fleet.observe(index, map, self.maps.description(), outcome)?;
+        let learner = self.maps.maps_mut().get_mut(index)?.learner_mut();
+        let mut due = false;
+        for (x, success) in &routed.to_shared {
+            // Checked when admitted; the core's own checks would only repeat ours.
+            due |= learner.observe(x, *success).ok()?.rebuild_due;
+        }
+        due.then_some(index)
     }
 
     /// Starts a rebuild of `map`, or marks it to run again when one is in flight.
@@ -287,6 +316,7 @@ impl FeasibilityState {
     /// Applies new learning parameters and relabels every map in the background.
     pub fn set_params(&mut self, params: LearnerValidParams) -> Vec<RebuildJob> {
         self.params = params.clone();
+        self.fleet.set_learner_params(&params);
         for m in self.maps.maps_mut() {
             m.learner_mut().set_params(params.clone());
         }
@@ -338,6 +368,10 @@ impl FeasibilityState {
                 ),
             );
         }
+        let source = match self.check_source(&req.source) {
+            Ok(s) => s,
+            Err(response) => return response,
+        };
         let Some(mode) = Mode::from_request(req.mode) else {
             return R::error(
                 R::STATUS_UNKNOWN_MODE,
@@ -349,21 +383,66 @@ impl FeasibilityState {
                 ),
             );
         };
-        match self.maps.rank(&extents, orientation, approach) {
-            Ok(ranked) => R {
-                status: R::STATUS_OK,
-                message: String::new(),
-                try_index: mode
-                    .choose(&ranked)
-                    .and_then(|i| i32::try_from(i).ok())
-                    .unwrap_or(-1),
-                candidates: ranked
-                    .iter()
-                    .map(|c| candidate(c.orientation, c.approach, &c.prediction))
-                    .collect(),
-            },
+        let fleet = &self.fleet;
+        let ranked = self.maps.rank_with(&extents, orientation, approach, |i, m| {
+            fleet.answerer(i, m.learner(), source).0
+        });
+        match ranked {
+            Ok(ranked) => {
+                let plain: Vec<Candidate<'_>> = ranked.iter().map(|(_, c)| *c).collect();
+                R {
+                    status: R::STATUS_OK,
+                    message: String::new(),
+                    try_index: mode
+                        .choose(&plain)
+                        .and_then(|i| i32::try_from(i).ok())
+                        .unwrap_or(-1),
+                    candidates: ranked
+                        .iter()
+                        .map(|(i, c)| {
+                            let evidence = self
+                                .maps
+                                .maps()
+                                .get(*i)
+                                .map_or(0, |m| evidence_code(fleet.answerer(*i, m.learner(), source).1));
+                            GraspCandidate {
+                                evidence,
+                                ..candidate(c.orientation, c.approach, &c.prediction)
+                            }
+                        })
+                        .collect(),
+                }
+            }
             Err(e) => R::error(R::STATUS_UNKNOWN_APPROACH, e.to_string()),
         }
+    }
+
+    /// The request's source: `None` for the fleet (empty), or a source that
+    /// has reported outcomes; an error response otherwise.
+    fn check_source<'a>(&self, source: &'a str) -> Result<Option<&'a str>, GraspFeasibilityResponse> {
+        type R = GraspFeasibilityResponse;
+        if source.is_empty() {
+            return Ok(None);
+        }
+        if source.len() > MAX_SOURCE_BYTES {
+            return Err(R::error(
+                R::STATUS_BAD_SOURCE,
+                format!(
+                    "source is {} bytes long, at most {MAX_SOURCE_BYTES} allowed",
+                    source.len()
+                ),
+            ));
+        }
+        if !self.fleet.knows(source) {
+            return Err(R::error(
+                R::STATUS_UNKNOWN_SOURCE,
+                format!(
+                    "source '{}' has reported no outcome yet; ask with an empty source for the fleet's map",
+                    echo(source)
+                ),
+            ));
+        }
+        Ok(Some(source))
     }
 
     /// Per-map figures for /diagnostics: (orientation, approach, stored,
@@ -445,7 +524,14 @@ pub fn candidate(orientation: &str, approach: &str, p: &Prediction<'_>) -> Grasp
         p_lower,
         p_upper,
         support: p.support,
+        evidence: GraspCandidate::EVIDENCE_FLEET,
     }
+}
+
+/// The node's fleet parameters before any are set (`departure_z` at its default).
+pub fn default_fleet_params() -> crate::core::fleet::FleetValidParams {
+    fleet::node_fleet_params(crate::core::fleet::FleetParams::default().z_raise)
+        .expect("the core's defaults are in range")
 }
 
 #[cfg(test)]
@@ -666,6 +752,7 @@ mod tests {
             orientation: "z_up".into(),
             approach: String::new(),
             mode: GraspFeasibilityRequest::MODE_EXPLOIT,
+            source: String::new(),
         });
         assert_eq!(r.candidates.len(), 3);
         assert_eq!(r.try_index, 0, "exploit: the best-ranked");
@@ -728,6 +815,7 @@ mod tests {
                 orientation: "z_up".into(),
                 approach: "z".into(),
                 mode: GraspFeasibilityRequest::MODE_EXPLOIT,
+                source: String::new(),
             })
             .candidates[0]
                 .feasible

@@ -84,9 +84,9 @@ async fn measure(
     client: &Client<GraspFeasibilityRequest, GraspFeasibilityResponse>,
     stop: &Stop,
 ) -> Option<f64> {
-    let (queries, combos) = {
+    let (queries, combos, source) = {
         let s = sim.borrow();
-        (s.queries().to_vec(), s.combos().to_vec())
+        (s.queries().to_vec(), s.combos().to_vec(), s.source().to_owned())
     };
     let single = (combos.len() == 1).then(|| combos[0]);
     let (mut wrong, mut total) = (0u64, 0u64);
@@ -96,6 +96,8 @@ async fn measure(
             orientation: single.map_or(String::new(), |(o, _)| o.name().to_owned()),
             approach: single.map_or(String::new(), |(_, a)| a.name().to_owned()),
             mode: GraspFeasibilityRequest::MODE_EXPLOIT,
+            // Its own answers: from its own trials once it departed from the fleet.
+            source: source.clone(),
         };
         let mut answer = None;
         for _ in 0..3 {
@@ -113,9 +115,20 @@ async fn measure(
         }
         // An object whose query got no answer is left out of this point
         // rather than losing the whole point.
-        let Some(response) = answer else {
+        let Some(mut response) = answer else {
             continue;
         };
+        if response.status == GraspFeasibilityResponse::STATUS_UNKNOWN_SOURCE {
+            // None of its outcomes is learned yet: the fleet's map answers for it.
+            let fleet = GraspFeasibilityRequest {
+                source: String::new(),
+                ..req.clone()
+            };
+            match tokio::time::timeout(CALL_TIMEOUT, client.async_call_service(fleet)).await {
+                Ok(Ok(r)) => response = r,
+                _ => continue,
+            }
+        }
         if response.status != GraspFeasibilityResponse::STATUS_OK {
             log::warn!("feasibility service refused a query: {}", response.message);
             continue;

@@ -152,6 +152,11 @@ impl GripperSim {
         (outcome, jammed_now)
     }
 
+    /// The source name its outcomes carry.
+    pub fn source(&self) -> &str {
+        &self.source
+    }
+
     /// The fixed query objects.
     pub fn queries(&self) -> &[SuperquadricObject] {
         &self.queries

@@ -3,9 +3,11 @@
 //! take and restore snapshots. No I/O here: the node and the restore code
 //! move the bytes.
 
+use super::fleet::NodeFleet;
 use super::{FeasibilityState, MapStatus, RebuildJob, Rejection, TrialIds};
 use crate::core::forgetting::StoreParts;
 use crate::core::{Learner, LearnerValidParams};
+use crate::persist::snapshot::FleetSnapshot;
 use crate::persist::{Entry, MapSnapshot, OutcomeRecord, Snapshot, SourceIds};
 use crate::ros::msgs::GraspOutcome;
 
@@ -38,6 +40,10 @@ impl FeasibilityState {
                 self.learn(record).into_iter().collect()
             }
             Entry::Params(p) => self.set_params(p.clone()),
+            Entry::Fleet(f) => {
+                self.fleet.set_params(*f);
+                Vec::new()
+            }
         }
     }
 
@@ -59,14 +65,18 @@ impl FeasibilityState {
                 }
                 self.observe(o);
                 self.counters.accepted += 1;
+                // What a replay raises or clears was logged when it happened.
+                self.fleet.take_events();
             }
             Entry::Params(p) => self.set_params_quietly(p.clone()),
+            Entry::Fleet(f) => self.fleet.set_params(*f),
         }
         Ok(())
     }
 
     fn set_params_quietly(&mut self, params: LearnerValidParams) {
         self.params = params.clone();
+        self.fleet.set_learner_params(&params);
         for m in self.maps.maps_mut() {
             m.learner_mut().set_params(params.clone());
         }
@@ -79,6 +89,7 @@ impl FeasibilityState {
         for m in self.maps.maps_mut() {
             m.learner_mut().rebuild();
         }
+        self.fleet.rebuild_all();
         for s in &mut self.status {
             *s = MapStatus {
                 rebuilds: 1,
@@ -133,6 +144,10 @@ impl FeasibilityState {
                 })
                 .collect(),
             sources,
+            fleet: Some(FleetSnapshot {
+                params: *self.fleet.params(),
+                maps: self.fleet.to_parts(),
+            }),
         }
     }
 
@@ -170,6 +185,9 @@ impl FeasibilityState {
             let ids =
                 TrialIds::restore(s.floor, &s.seen).map_err(|e| format!("source '{}': {e}", s.source))?;
             state.trial_ids.insert(s.source.clone(), ids);
+        }
+        if let Some(f) = &snapshot.fleet {
+            state.fleet = NodeFleet::from_parts(f.maps.clone(), &state.maps, &snapshot.params, f.params)?;
         }
         state.counters.accepted = snapshot.accepted;
         Ok(state)
