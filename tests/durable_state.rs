@@ -7,10 +7,12 @@
 
 use std::num::NonZeroUsize;
 
+use darling_grasp::core::fleet::FleetValidParams;
 use darling_grasp::core::{LearnerParams, LearnerValidParams, Variant};
 use darling_grasp::persist::{Entry, PersistError, StateDb};
 use darling_grasp::ros::feasibility::restore::{fresh, replay_journal, restore};
 use darling_grasp::ros::feasibility::state::FeasibilityState;
+use darling_grasp::ros::feasibility::state::fleet::node_fleet_params;
 use darling_grasp::ros::msgs::GraspOutcome;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -77,6 +79,10 @@ struct Schedule {
     /// Every this many outcomes (0: never) one comes from a source name
     /// never used before, as from a publisher that invents one per message.
     new_source_every: u64,
+    /// From this outcome index on, robot2's grasps all fail (a jammed finger).
+    jam_at: Option<u64>,
+    /// A change of the fleet's departure test journaled after this outcome index.
+    fleet_change: Option<(u64, FleetValidParams)>,
 }
 
 impl Schedule {
@@ -88,6 +94,8 @@ impl Schedule {
             second: LearnerParams::default().tau(0.7).beta(0.02).check().unwrap(),
             max_sources: None,
             new_source_every: 0,
+            jam_at: None,
+            fleet_change: None,
         }
     }
 }
@@ -123,6 +131,15 @@ fn run_with(
         }
         if schedule.new_source_every > 0 && i % schedule.new_source_every == 0 {
             o.source = format!("once-{i}");
+        }
+        if schedule.jam_at.is_some_and(|at| i >= at) && o.source == "robot2" {
+            o.success = false;
+        }
+        if let Some((at, f)) = schedule.fleet_change
+            && at == i
+        {
+            seq += 1;
+            pending.push((seq, Entry::Fleet(f)));
         }
         if let Ok(rec) = live.admit(&o) {
             seq += 1;
@@ -241,6 +258,8 @@ fn with_the_improved_variant_restore_equals_replay_bit_for_bit() {
             second: improved(0.02, 0.3),
             max_sources: None,
             new_source_every: 0,
+            jam_at: None,
+            fleet_change: None,
         },
         6000,
         11,
@@ -264,6 +283,8 @@ fn a_switch_to_improved_after_the_snapshot_continues_exactly() {
                 .unwrap(),
             max_sources: None,
             new_source_every: 0,
+            jam_at: None,
+            fleet_change: None,
         },
         n,
         5,
@@ -328,6 +349,49 @@ fn the_source_limit_refuses_new_sources_and_restore_still_equals_replay() {
             .is_ok()
     );
     assert_eq!(again.sources_tracked(), 8);
+}
+
+/// Three robots, one of which jams: it departs on the maps where its
+/// outcomes changed, and the restore (from a snapshot taken while it had
+/// departed) equals the replay with every source's own store, window and
+/// held-back outcomes, under both variants.
+#[test]
+fn a_jammed_source_departs_and_restore_equals_replay_with_the_per_source_state() {
+    for variant in [Variant::Paper, Variant::Improved] {
+        let n = 9000;
+        let dir = tempfile::tempdir().unwrap();
+        let maps = fresh().unwrap().maps_fingerprint();
+        let mut db = StateDb::open(dir.path(), &maps).unwrap();
+        let first = LearnerParams::default()
+            .rebuild_every(20)
+            .variant(variant)
+            .check()
+            .unwrap();
+        let schedule = Schedule {
+            first: first.clone(),
+            second: first,
+            jam_at: Some(4000),
+            fleet_change: Some((1000, node_fleet_params(5.5).unwrap())),
+            ..Schedule::paper(n)
+        };
+        let (mut live, seq) = run_with(&mut db, n, 50, 700, 21, schedule);
+        let departed = live.fleet().departures(live.maps());
+        assert!(!departed.is_empty(), "{variant:?}: the jam was not detected");
+        assert!(
+            departed.iter().all(|d| d.starts_with("robot2, ")),
+            "{variant:?}: {departed:?}"
+        );
+        assert_eq!(live.fleet().params().z_raise(), 5.5);
+        drop(db);
+        let db = StateDb::open(dir.path(), &maps).unwrap();
+        let restored = restore(&db).unwrap();
+        assert!(restored.snapshot_seq.is_some_and(|s| s > 6000) && restored.skipped.is_empty());
+        let (reference, _) = replay_journal(&db).unwrap();
+        live.rebuild_all_now();
+        assert_all_equal_the_replay(&reference, &restored.state, &live, seq);
+        assert_eq!(restored.state.fleet().departures(restored.state.maps()), departed);
+        assert_eq!(restored.state.fleet().params().z_raise(), 5.5);
+    }
 }
 
 #[test]

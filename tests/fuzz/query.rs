@@ -9,7 +9,7 @@
 use std::cell::RefCell;
 
 use darling_grasp::core::{LearnerParams, Variant};
-use darling_grasp::ros::feasibility::state::{FeasibilityState, MAX_EXTENT_M};
+use darling_grasp::ros::feasibility::state::{FeasibilityState, MAX_EXTENT_M, MAX_SOURCE_BYTES};
 use darling_grasp::ros::msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
 use proptest::prelude::*;
 use ros2_client::dds::rustdds::no_key::SerializerAdapter;
@@ -110,7 +110,8 @@ fn trained(variant: Variant) -> FeasibilityState {
     state
 }
 
-/// The status the documented rules give.
+/// The status the documented rules give, checked in the order the .srv
+/// lists them: extents, orientation, approach, source, mode.
 fn expected(req: &GraspFeasibilityRequest) -> u8 {
     let e = &req.object_extents;
     let extents_ok = e.len() == 3
@@ -123,6 +124,11 @@ fn expected(req: &GraspFeasibilityRequest) -> u8 {
         R::STATUS_UNKNOWN_ORIENTATION
     } else if !req.approach.is_empty() && !APPROACHES.contains(&req.approach.as_str()) {
         R::STATUS_UNKNOWN_APPROACH
+    } else if req.source.len() > MAX_SOURCE_BYTES {
+        R::STATUS_BAD_SOURCE
+    } else if !req.source.is_empty() && req.source != "trainer" {
+        // Only "trainer" has reported outcomes to the trained state.
+        R::STATUS_UNKNOWN_SOURCE
     } else if req.mode > GraspFeasibilityRequest::MODE_LEARN {
         R::STATUS_UNKNOWN_MODE
     } else {
@@ -151,6 +157,7 @@ fn judge(
             R::STATUS_BAD_EXTENTS => &["object_extents"],
             R::STATUS_UNKNOWN_ORIENTATION => &["orientation"],
             R::STATUS_UNKNOWN_MODE => &["mode"],
+            R::STATUS_BAD_SOURCE | R::STATUS_UNKNOWN_SOURCE => &["source"],
             _ => &["approach"],
         };
         check_reason(&r.message, field)?;
@@ -175,6 +182,11 @@ fn judge(
                 c.support == 0 && c.p_lower.is_nan() && c.p_upper.is_nan() && (improved || !c.feasible);
             let interval = 0.0 <= c.p_lower && c.p_lower <= c.p_upper && c.p_upper <= 1.0;
             check(no_evidence || interval, || format!("unsound candidate {c:?}"))?;
+            // One source has no fleet to depart from: the fleet's evidence.
+            check(
+                c.evidence == darling_grasp::ros::msgs::GraspCandidate::EVIDENCE_FLEET,
+                || format!("a lone source answered from its own evidence: {c:?}"),
+            )?;
         }
         let to_try = usize::try_from(r.try_index).ok().filter(|i| *i < n);
         check(to_try.is_some(), || {

@@ -275,3 +275,123 @@ fn kv(key: &str, value: impl ToString) -> KeyValue {
         value: value.to_string(),
     }
 }
+
+#[cfg(test)]
+mod tests {
+    use super::super::FeasibilityState;
+    use crate::core::{LearnerParams, SelectionMaps, Variant};
+    use crate::gripper::{OBJECT_DESCRIPTION, selection_map_specs};
+    use crate::ros::msgs::{GraspCandidate, GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
+
+    /// Success iff a_x < 38 mm, for every source but a jammed one, which
+    /// fails everywhere below 25 mm too.
+    fn outcome(source: &str, id: u64, jammed: bool) -> GraspOutcome {
+        let a_x = 0.005 + 0.07 * ((id * 7919 + source.len() as u64 * 31) % 1000) as f64 / 1000.0;
+        let a_y = a_x + (0.078 - a_x) * ((id * 104_729) % 1000) as f64 / 1000.0;
+        GraspOutcome {
+            source: source.into(),
+            trial_id: id,
+            orientation: "z_up".into(),
+            approach: "z".into(),
+            object_extents: vec![a_x, a_y, 0.078],
+            success: a_x < 0.038 && !(jammed && a_x < 0.025),
+            ..GraspOutcome::default()
+        }
+    }
+
+    fn state(variant: Variant) -> FeasibilityState {
+        FeasibilityState::new(LearnerParams::default().variant(variant).check().unwrap()).unwrap()
+    }
+
+    fn ask(s: &mut FeasibilityState, source: &str, a_x: f64) -> GraspFeasibilityResponse {
+        s.query(&GraspFeasibilityRequest {
+            object_extents: vec![a_x, 0.05, 0.078],
+            orientation: "z_up".into(),
+            approach: "z".into(),
+            source: source.into(),
+            ..Default::default()
+        })
+    }
+
+    /// One source, even one whose gripper changes, is learned exactly as
+    /// the plain selection maps learn it: it has no fleet to depart from.
+    #[test]
+    fn a_lone_source_is_learned_as_the_plain_maps_learn_it() {
+        for variant in [Variant::Paper, Variant::Improved] {
+            let mut s = state(variant);
+            let params = s.params().clone();
+            let mut plain = SelectionMaps::new(&OBJECT_DESCRIPTION, &selection_map_specs(), &params).unwrap();
+            for id in 0..3000 {
+                let o = outcome("solo", id, id >= 1500);
+                s.ingest(&o).unwrap();
+                plain
+                    .observe(&o.orientation, &o.approach, &o.object_extents, o.success)
+                    .unwrap();
+            }
+            assert!(s.take_fleet_events().is_empty());
+            for (a, b) in s.maps().maps().iter().zip(plain.maps()) {
+                assert_eq!(a.learner().store().to_parts(), b.learner().store().to_parts());
+            }
+        }
+    }
+
+    #[test]
+    fn a_jammed_source_is_named_once_answered_from_its_own_trials_and_cleared() {
+        let mut s = state(Variant::Improved);
+        let fleet = ["gripper_0", "gripper_1", "gripper_2", "gripper_3"];
+        for id in 0..3000 {
+            for g in fleet {
+                s.ingest(&outcome(g, id, g == "gripper_2" && id >= 1500)).unwrap();
+            }
+        }
+        let events = s.take_fleet_events();
+        assert_eq!(events.len(), 1, "{events:?}");
+        let text = &events[0].text;
+        assert!(
+            text.starts_with("gripper_2, z_up/z: success fell for a_x "),
+            "{text}"
+        );
+        let status = s.fleet().status(s.maps(), "/feasibility_node");
+        assert_eq!(status.level, crate::ros::std_msgs::DiagnosticStatus::WARN);
+        assert!(status.message.contains("gripper_2") && !status.message.contains("gripper_1"));
+        // The jammed gripper's own trials answer it; the healthy ones, the fleet's.
+        let own = ask(&mut s, "gripper_2", 0.015);
+        assert_eq!(own.candidates[0].evidence, GraspCandidate::EVIDENCE_SOURCE);
+        assert!(!own.candidates[0].feasible);
+        let healthy = ask(&mut s, "gripper_1", 0.015);
+        assert_eq!(healthy.candidates[0].evidence, GraspCandidate::EVIDENCE_FLEET);
+        assert!(healthy.candidates[0].feasible);
+        assert_eq!(ask(&mut s, "", 0.015).candidates, healthy.candidates);
+        // Repaired, it agrees again: one clear, and the status is OK.
+        for id in 3000..4500 {
+            for g in fleet {
+                s.ingest(&outcome(g, id, false)).unwrap();
+            }
+        }
+        let events = s.take_fleet_events();
+        assert_eq!(events.len(), 1, "{events:?}");
+        assert!(
+            events[0]
+                .text
+                .contains("gripper_2, z_up/z: agrees with the fleet again")
+        );
+        let status = s.fleet().status(s.maps(), "/feasibility_node");
+        assert_eq!(status.level, crate::ros::std_msgs::DiagnosticStatus::OK);
+    }
+
+    #[test]
+    fn unknown_and_overlong_sources_get_their_own_status() {
+        let mut s = state(Variant::Improved);
+        s.ingest(&outcome("gripper_0", 1, false)).unwrap();
+        assert_eq!(
+            ask(&mut s, "gripper_0", 0.01).status,
+            GraspFeasibilityResponse::STATUS_OK
+        );
+        let unknown = ask(&mut s, "gripper_9", 0.01);
+        assert_eq!(unknown.status, GraspFeasibilityResponse::STATUS_UNKNOWN_SOURCE);
+        assert!(unknown.message.contains("'gripper_9'") && unknown.candidates.is_empty());
+        let long = ask(&mut s, &"g".repeat(1 << 16), 0.01);
+        assert_eq!(long.status, GraspFeasibilityResponse::STATUS_BAD_SOURCE);
+        assert!(long.message.len() < 100, "{}", long.message);
+    }
+}
