@@ -1,7 +1,7 @@
 //! Both nodes as real processes on private ROS domains over loopback, driven
 //! by a ros2-client test node: trials flow, queries answer, the map adapts
 //! after a jam, remapping and parameter files take effect, bad input gets
-//! error statuses.
+//! error statuses, and a jammed gripper of a fleet is named on /diagnostics.
 //!
 //! Each DDS test runs in a private network namespace (see
 //! [`run_in_private_netns`]): as root, plain `cargo test` re-runs each one
@@ -247,6 +247,7 @@ fn bad_command_lines_exit_2_with_a_reason() {
         ),
         (LEARNER, &["--ros-args", "-p", "alpha:=2.0"], "alpha"),
         (LEARNER, &["--ros-args", "-p", "p_max:=0.9"], "p_max"),
+        (LEARNER, &["--ros-args", "-p", "departure_z:=2.0"], "departure_z"),
         (LEARNER, &["--ros-args", "-r", "__ns:=relative"], "namespace"),
         (
             LEARNER,
@@ -620,4 +621,158 @@ fn two_cells_in_one_domain_run_side_by_side() {
     for l in learners {
         l.stop();
     }
+}
+
+/// One trial of a fleet source on z_up/z: success iff a_x < 38 mm, but a
+/// jammed gripper fails below 25 mm too (as the state's unit tests).
+fn fleet_outcome(source: &str, id: u64, jammed: bool) -> GraspOutcome {
+    let a_x = 0.005 + 0.07 * ((id * 7919 + source.len() as u64 * 31) % 1000) as f64 / 1000.0;
+    let a_y = a_x + (0.078 - a_x) * ((id * 104_729) % 1000) as f64 / 1000.0;
+    GraspOutcome {
+        source: source.into(),
+        trial_id: id,
+        orientation: "z_up".into(),
+        approach: "z".into(),
+        object_extents: vec![a_x, a_y, 0.078],
+        success: a_x < 0.038 && !(jammed && a_x < 0.025),
+        ..GraspOutcome::default()
+    }
+}
+
+/// The fleet status (`<node>: fleet`) of the newest /diagnostics message
+/// that has one, waiting up to 3 s for the first.
+async fn fleet_status(
+    sub: &ros2_client::Subscription<darling_grasp::ros::std_msgs::DiagnosticArray>,
+) -> Option<darling_grasp::ros::std_msgs::DiagnosticStatus> {
+    let mut newest = None;
+    let mut wait = Duration::from_secs(3);
+    while let Ok(Ok((array, _))) = tokio::time::timeout(wait, sub.async_take()).await {
+        if let Some(s) = array
+            .status
+            .into_iter()
+            .find(|s| s.name == "feasibility_node: fleet")
+        {
+            newest = Some(s);
+            // Older ones queued: take them all, keep the last.
+            wait = Duration::from_millis(100);
+        }
+    }
+    newest
+}
+
+/// Four grippers on one learner; after 1,500 rounds gripper_2 jams. The
+/// fleet status on /diagnostics turns WARN naming it, its map and the
+/// region, it is answered from its own trials, the log says so once, and
+/// once repaired the status is OK again and the clear is logged once.
+#[test]
+fn a_jammed_source_is_named_on_diagnostics_once_and_cleared() {
+    if !run_in_private_netns("a_jammed_source_is_named_on_diagnostics_once_and_cleared") {
+        return;
+    }
+    use darling_grasp::ros::std_msgs::{DiagnosticArray, DiagnosticStatus};
+    let domain = 96;
+    let learner = Proc::spawn(LEARNER, "feasibility_node", domain, &[]);
+    let fleet = ["gripper_0", "gripper_1", "gripper_2", "gripper_3"];
+    run_local(async {
+        let mut t = TestNode::new(domain);
+        let topic = t
+            .node
+            .create_topic(
+                &Name::parse("/diagnostics").expect("topic"),
+                DiagnosticArray::type_name(),
+                &qos::status(),
+            )
+            .expect("topic");
+        let sub = t
+            .node
+            .create_subscription::<DiagnosticArray>(&topic, Some(qos::status()))
+            .expect("subscription");
+        let p = t.publisher("/grasp_outcomes").await;
+        let client = t.client("/grasp_feasibility").await;
+        let start = Instant::now();
+        let healthy = fleet_status(&sub).await.expect("no fleet status on /diagnostics");
+        assert_eq!(healthy.level, DiagnosticStatus::OK, "{healthy:?}");
+        // Rounds of the four grippers; from `jam` on gripper_2 jams, until
+        // the node names it, then it is repaired until the node clears it.
+        let id = std::cell::Cell::new(0);
+        let round = |jammed: bool| {
+            for g in fleet {
+                p.publish(fleet_outcome(g, id.get(), jammed && g == "gripper_2"))
+                    .expect("publish");
+            }
+            id.set(id.get() + 1);
+        };
+        for _ in 0..1500 {
+            round(false);
+            if id.get().is_multiple_of(50) {
+                tokio::time::sleep(Duration::from_millis(20)).await;
+            }
+        }
+        let mut raised = None;
+        for _ in 0..30 {
+            for _ in 0..50 {
+                round(true);
+            }
+            if let Some(s) = fleet_status(&sub).await
+                && s.level == DiagnosticStatus::WARN
+            {
+                raised = Some(s);
+                break;
+            }
+        }
+        let raised = raised.expect("the jammed gripper was never named on /diagnostics");
+        assert!(
+            raised
+                .message
+                .contains("gripper_2, z_up/z: success fell for a_x "),
+            "{raised:?}"
+        );
+        for healthy in ["gripper_0", "gripper_1", "gripper_3"] {
+            assert!(!raised.message.contains(healthy), "{raised:?}");
+        }
+        // Departed, gripper_2 is answered from its own trials.
+        let own = client
+            .async_call_service(GraspFeasibilityRequest {
+                object_extents: vec![0.015, 0.05, 0.078],
+                orientation: "z_up".into(),
+                approach: "z".into(),
+                mode: GraspFeasibilityRequest::MODE_EXPLOIT,
+                source: "gripper_2".into(),
+            })
+            .await
+            .expect("answer");
+        assert_eq!(own.status, GraspFeasibilityResponse::STATUS_OK, "{}", own.message);
+        assert_eq!(
+            own.candidates[0].evidence,
+            darling_grasp::ros::msgs::GraspCandidate::EVIDENCE_SOURCE,
+            "{own:?}"
+        );
+        let mut cleared = false;
+        for _ in 0..30 {
+            for _ in 0..50 {
+                round(false);
+            }
+            if fleet_status(&sub)
+                .await
+                .is_some_and(|s| s.level == DiagnosticStatus::OK)
+            {
+                cleared = true;
+                break;
+            }
+        }
+        assert!(cleared, "gripper_2 was never cleared ({:?})", start.elapsed());
+    });
+    let out = learner.stop();
+    let log = String::from_utf8_lossy(&out.stderr);
+    let raised = log
+        .matches("departed from the fleet: gripper_2, z_up/z: success fell for a_x ")
+        .count();
+    assert_eq!(raised, 1, "{log}");
+    assert_eq!(log.matches("departed from the fleet").count(), 1, "{log}");
+    assert_eq!(
+        log.matches("gripper_2, z_up/z: agrees with the fleet again")
+            .count(),
+        1,
+        "{log}"
+    );
 }

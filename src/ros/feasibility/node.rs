@@ -35,6 +35,7 @@ use super::{
     state::{FeasibilityState, MAX_UNLEARNED, RebuildJob, Rejection},
     writer::{Batch, Done, Pending},
 };
+use crate::core::fleet::Transition;
 use crate::persist::Entry;
 use crate::ros::{
     args::NodeSetup,
@@ -57,6 +58,7 @@ pub const NODE_NAME: &str = "feasibility_node";
 pub fn startup_params(setup: &NodeSetup) -> anyhow::Result<ParamStore> {
     let store = ParamStore::with_overrides(params::specs(), &setup.parameters).map_err(|e| anyhow!("{e}"))?;
     params::learner_params(&store, &[]).map_err(|e| anyhow!("start-up parameters: {e}"))?;
+    params::fleet_params(&store, &[]).map_err(|e| anyhow!("start-up parameters: {e}"))?;
     Ok(store)
 }
 
@@ -173,7 +175,9 @@ impl Shared {
             }
         }
         let learning_changed = checked.iter().any(|(n, _)| LEARNING.contains(&n.as_str()));
+        let fleet_changed = checked.iter().any(|(n, _)| n == "departure_z");
         let new_params = params::learner_params(&self.store.borrow(), &checked)?;
+        let new_fleet = params::fleet_params(&self.store.borrow(), &checked)?;
         {
             let mut store = self.store.borrow_mut();
             for (name, value) in &checked {
@@ -190,6 +194,13 @@ impl Shared {
                     .join(", "),
             );
             self.submit(Entry::Params(new_params));
+        }
+        if fleet_changed {
+            log::info!(
+                "departure_z changed to {}; the fleet's departure test uses it once journaled",
+                new_fleet.z_raise()
+            );
+            self.submit(Entry::Fleet(new_fleet));
         }
         Ok(())
     }
@@ -255,6 +266,7 @@ impl Shared {
             let jobs = self.state.borrow_mut().apply_committed(&entry);
             self.dispatch(jobs);
             self.durable.borrow_mut().applied = seq;
+            log_fleet_events(&mut self.state.borrow_mut());
         }
         self.durable
             .borrow_mut()
@@ -324,13 +336,25 @@ impl Shared {
 /// Runs the node until SIGINT/SIGTERM. Call inside a `LocalSet`.
 pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     let learner_params = params::learner_params(&store, &[]).map_err(|e| anyhow!(e))?;
-    let opened = persistence::open(&store, &setup.fully_qualified_name(), learner_params)?;
+    let fleet_params = params::fleet_params(&store, &[]).map_err(|e| anyhow!(e))?;
+    let opened = persistence::open(
+        &store,
+        &setup.fully_qualified_name(),
+        learner_params,
+        fleet_params,
+    )?;
     let mut done = opened.done;
     let context = runtime::create_context(&setup)?;
     let mut node = runtime::create_node(&context, &setup)?;
     runtime::attach_rosout(&node);
 
-    let state = opened.state;
+    let mut state = opened.state;
+    // What the replay raised or cleared was logged when it happened; what is
+    // in force now is said once.
+    state.take_fleet_events();
+    for d in state.fleet().departures(state.maps()) {
+        log::warn!("departed from the fleet (restored): {d}");
+    }
     let Endpoints {
         subscriptions,
         server,
@@ -521,6 +545,8 @@ fn refusal_kind(status: u8) -> &'static str {
         GraspFeasibilityResponse::STATUS_UNKNOWN_APPROACH => "unknown_approach",
         GraspFeasibilityResponse::STATUS_UNAVAILABLE => "unavailable",
         GraspFeasibilityResponse::STATUS_UNKNOWN_MODE => "unknown_mode",
+        GraspFeasibilityResponse::STATUS_BAD_SOURCE => "bad_source",
+        GraspFeasibilityResponse::STATUS_UNKNOWN_SOURCE => "unknown_source",
         _ => "other",
     }
 }
@@ -625,6 +651,17 @@ fn on_outcome(shared: &Rc<Shared>, outcome: &GraspOutcome, info: &ros2_client::M
     }
 }
 
+/// Logs each departure the last learned outcome raised (WARN) or cleared
+/// (INFO), once: the events are taken from the state.
+fn log_fleet_events(state: &mut FeasibilityState) {
+    for e in state.take_fleet_events() {
+        match e.transition {
+            Transition::Raised => log::warn!("departed from the fleet: {}", e.text),
+            _ => log::info!("{}", e.text),
+        }
+    }
+}
+
 /// Runs rebuild jobs on the blocking pool and installs their trees.
 async fn rebuilder(shared: Rc<Shared>, mut jobs: mpsc::UnboundedReceiver<RebuildJob>) {
     let permits = Arc::new(Semaphore::new(MAX_PARALLEL_BUILDS));
@@ -677,7 +714,8 @@ fn kv(key: &str, value: impl ToString) -> KeyValue {
     }
 }
 
-/// The /diagnostics message: one status for the node, one per map.
+/// The /diagnostics message: one status for the node, one per map, and
+/// the fleet's (WARN while a source departs from the fleet).
 pub fn diagnostics_report(state: &FeasibilityState, fqn: &str) -> DiagnosticArray {
     let c = &state.counters;
     let mut values = vec![
@@ -729,6 +767,7 @@ pub fn diagnostics_report(state: &FeasibilityState, fqn: &str) -> DiagnosticArra
             ],
         });
     }
+    status.push(state.fleet().status(state.maps(), fqn));
     DiagnosticArray {
         header: Header {
             stamp: Time::now(),

@@ -168,6 +168,16 @@ pub fn specs() -> Vec<ParamSpec> {
             "Improved variant: forgetting rate of a neighbour whose outcome the new one contradicts",
             "(0, 1]",
         ),
+        double(
+            "departure_z",
+            crate::core::fleet::FleetParams::default().z_raise,
+            2.0,
+            100.0,
+            "Fleet sensitivity: a source departs from the fleet on a map when its misses over its last \
+             outcomes exceed the other sources' miss rate by more than this many standard deviations \
+             (larger: fewer false alarms, later detection)",
+            "> 2 (a departure clears below 2)",
+        ),
         read_only(
             "outcome_topics",
             ParameterValue::StringArray(vec!["grasp_outcomes".into()]),
@@ -277,6 +287,26 @@ pub fn max_sources(store: &ParamStore) -> Result<std::num::NonZeroUsize, String>
                 store.get("max_sources")
             )
         })
+}
+
+/// The fleet's departure test from the store's `departure_z`, with
+/// `changes` applied on top.
+pub fn fleet_params(
+    store: &ParamStore,
+    changes: &[(String, ParameterValue)],
+) -> Result<crate::core::fleet::FleetValidParams, String> {
+    let z = changes
+        .iter()
+        .rev()
+        .find(|(n, _)| n == "departure_z")
+        .and_then(|(_, v)| match v {
+            ParameterValue::Double(d) => Some(*d),
+            ParameterValue::Integer(i) => Some(*i as f64),
+            _ => None,
+        })
+        .or_else(|| store.f64("departure_z"))
+        .unwrap_or(f64::NAN);
+    super::state::fleet::node_fleet_params(z).map_err(|e| format!("departure_z = {z}: {e}"))
 }
 
 /// Builds learning parameters from the store, with `changes` applied on top,
@@ -394,5 +424,24 @@ mod tests {
         assert_eq!(max_sources(&set(3).unwrap()).unwrap().get(), 3);
         let err = set(0).expect_err("0 is out of range");
         assert!(err.contains("max_sources"), "{err}");
+    }
+
+    #[test]
+    fn departure_z_sets_the_fleet_test_and_refuses_the_clear_threshold() {
+        let store = ParamStore::new(specs());
+        assert_eq!(
+            fleet_params(&store, &[]).unwrap().z_raise(),
+            crate::core::fleet::FleetParams::default().z_raise
+        );
+        let set = |v: f64| fleet_params(&store, &[("departure_z".into(), ParameterValue::Double(v))]);
+        assert_eq!(set(8.5).unwrap().z_raise(), 8.5);
+        // In the declared range, but not above the clear threshold.
+        let err = set(2.0).unwrap_err();
+        assert!(err.contains("departure_z = 2"), "{err}");
+        assert!(
+            store
+                .check("departure_z", &ParameterValue::Double(1.0), false)
+                .is_err()
+        );
     }
 }

@@ -18,6 +18,7 @@ use super::restore::restore;
 use super::state::FeasibilityState;
 use super::writer::{Done, Pending, Writer};
 use crate::core::LearnerValidParams;
+use crate::core::fleet::FleetValidParams;
 use crate::persist::{Entry, StateDb};
 use crate::ros::param_store::ParamStore;
 
@@ -83,9 +84,14 @@ pub fn state_dir(store: &ParamStore, fqn: &str) -> Option<PathBuf> {
 }
 
 /// Opens and restores the state, or starts empty without persistence.
-/// Start-up parameters that differ from the restored ones are journaled
-/// as a change, so they apply from here on.
-pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyhow::Result<Opened> {
+/// Start-up parameters (learning and `departure_z`) that differ from the
+/// restored ones are journaled as a change, so they apply from here on.
+pub fn open(
+    store: &ParamStore,
+    fqn: &str,
+    startup: LearnerValidParams,
+    fleet: FleetValidParams,
+) -> anyhow::Result<Opened> {
     let every = u64::try_from(store.i64("snapshot_every").unwrap_or(50_000)).unwrap_or(50_000);
     let interval = super::params::commit_interval(store);
     let max_sources = super::params::max_sources(store).map_err(|e| anyhow!(e))?;
@@ -96,6 +102,7 @@ pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyho
         let mut state =
             FeasibilityState::new(startup).map_err(|e| anyhow!("cannot build the selection maps: {e}"))?;
         state.set_max_sources(max_sources);
+        state.set_fleet_params(fleet);
         return Ok(Opened {
             state,
             durability: Durability {
@@ -137,6 +144,9 @@ pub fn open(store: &ParamStore, fqn: &str, startup: LearnerValidParams) -> anyho
     let mut pending = Pending::after(restored.seq, interval);
     if restored.seq == 0 || restored.state.params() != &startup {
         pending.push(Entry::Params(startup));
+    }
+    if restored.seq == 0 || restored.state.fleet().params() != &fleet {
+        pending.push(Entry::Fleet(fleet));
     }
     let (writer, done) = Writer::spawn(db).map_err(|e| anyhow!("cannot start the state writer: {e}"))?;
     Ok(Opened {
