@@ -99,7 +99,8 @@ impl NodeFleet {
         let text = match (routed.transition, sources.departure(source)) {
             (Transition::Raised, Some(d)) => Some(describe(source, map, names, d)),
             (Transition::Cleared, None) => Some(format!(
-                "{source}, {}/{}: agrees with the fleet again at trial {id}",
+                "{}, {}/{}: agrees with the fleet again (trial_id {id})",
+                super::echo(source),
                 map.orientation(),
                 map.approach()
             )),
@@ -242,7 +243,10 @@ pub fn evidence_code(evidence: Evidence) -> u8 {
     }
 }
 
-/// "gripper_2, z_up/z: success fell for a_x 5–25 mm, a_y 31–76 mm since trial 5170".
+/// "gripper_2, z_up/z: success fell for a_x 5–25 mm, a_y 31–76 mm since its
+/// trial 2003 on the map (trial_id 5170) (10 of its last 40 outcomes
+/// mispredicted)": the count is the source's own trials on that map, the id
+/// the one its outcome carried.
 fn describe(source: &str, map: &SelectionMap, names: &[String], d: &Departure) -> String {
     let direction = match d.direction {
         Direction::SuccessFell => "success fell",
@@ -258,11 +262,13 @@ fn describe(source: &str, map: &SelectionMap, names: &[String], d: &Departure) -
         })
         .collect();
     format!(
-        "{}, {}/{}: {direction} for {} since trial {} ({} of its last {} outcomes mispredicted)",
+        "{}, {}/{}: {direction} for {} since its trial {} on the map (trial_id {}) ({} of its last {} \
+         outcomes mispredicted)",
         super::echo(source),
         map.orientation(),
         map.approach(),
         region.join(", "),
+        d.since_trial,
         d.since_id,
         d.misses,
         d.window
