@@ -44,6 +44,7 @@ const NAMES: &[&str] = &[
     "alarm_window",
     "episode_gap",
     "reached_window",
+    "departure_z",
     "outcome_topics",
     "feasibility_service",
     "map_topic_prefix",
