@@ -2,12 +2,22 @@
 
     ros2 launch darling_grasp demo.launch.py [namespace:=/cell_1] [variant:=paper]
         [output_dir:=DIR] [params_file:=FILE] [use_sim_time:=false]
+        [grippers:=4] [jam_gripper:=3]
 
 The learner starts from a fresh state directory (output_dir/state) every run,
 the gripper writes its error curve (error_curve.csv, error_curve.png) into
 output_dir, by default a new directory under $ROS_HOME/darling_grasp_demo
 (~/.ros/darling_grasp_demo). The launch ends when the gripper has done its
 max_trials (4000 in config/demo.yaml).
+
+A fleet: grippers:=N (N > 1) starts N simulated grippers on the one learner,
+gripper i as <namespace>/gripper_<i>/gripper_sim with source gripper_<i> and
+seed 1 + i, publishing to <namespace>/grasp_outcomes and asking
+<namespace>/grasp_feasibility. Only gripper jam_gripper (default: the last;
+"none": no gripper) jams, after the params file's jam_after_trials; the others
+never do. Each writes its error curve into output_dir/gripper_<i>; the launch
+ends when every gripper has done its max_trials. The learner names the jammed
+gripper on /diagnostics (status "<node>: fleet").
 """
 
 import os
@@ -52,21 +62,92 @@ def _nodes(context):
         ],
         output="screen",
     )
-    gripper = Node(
-        package="darling_grasp",
-        executable="gripper_sim_node",
-        name="gripper_sim",
-        namespace=namespace,
-        parameters=[params_file, {"plot_dir": out, "use_sim_time": use_sim_time}],
-        output="screen",
-    )
+    count = _gripper_count(LaunchConfiguration("grippers").perform(context))
+    if count == 1:
+        gripper = Node(
+            package="darling_grasp",
+            executable="gripper_sim_node",
+            name="gripper_sim",
+            namespace=namespace,
+            parameters=[params_file, {"plot_dir": out, "use_sim_time": use_sim_time}],
+            output="screen",
+        )
+        return [
+            LogInfo(msg=f"darling_grasp demo: fresh state in {state}, error curve in {out}"),
+            learner,
+            gripper,
+            # The demo ends when the gripper has done max_trials.
+            RegisterEventHandler(OnProcessExit(target_action=gripper, on_exit=[EmitEvent(event=Shutdown())])),
+        ]
+    jammed = _jammed_gripper(LaunchConfiguration("jam_gripper").perform(context), count)
+    base = namespace.perform(context).strip("/")
+    base = f"/{base}" if base else ""
+    grippers = []
+    for i in range(count):
+        plot_dir = os.path.join(out, f"gripper_{i}")
+        os.makedirs(plot_dir, exist_ok=True)
+        own = {
+            "source": f"gripper_{i}",
+            "seed": 1 + i,
+            "plot_dir": plot_dir,
+            "use_sim_time": use_sim_time,
+            # Each gripper has a namespace of its own (so the params file's
+            # gripper_sim keys match it): the learner's names are absolute.
+            "outcome_topic": f"{base}/grasp_outcomes",
+            "feasibility_service": f"{base}/grasp_feasibility",
+            # N grippers discover the learner at once: on a loaded machine
+            # the default 30 s was too short for one of four.
+            "startup_timeout_s": 120.0,
+        }
+        if i != jammed:
+            own["jam_after_trials"] = 0
+        grippers.append(Node(
+            package="darling_grasp",
+            executable="gripper_sim_node",
+            name="gripper_sim",
+            namespace=f"{base}/gripper_{i}",
+            parameters=[params_file, own],
+            output="screen",
+        ))
+    left = {"grippers": count}
+
+    def _one_done(event, context):
+        left["grippers"] -= 1
+        return [EmitEvent(event=Shutdown())] if left["grippers"] == 0 else []
+
+    which = "none" if jammed is None else f"gripper_{jammed}"
     return [
-        LogInfo(msg=f"darling_grasp demo: fresh state in {state}, error curve in {out}"),
+        LogInfo(msg=f"darling_grasp demo: a fleet of {count} grippers ({which} jams), fresh state in "
+                    f"{state}, error curves in {out}/gripper_*"),
         learner,
-        gripper,
-        # The demo ends when the gripper has done max_trials.
-        RegisterEventHandler(OnProcessExit(target_action=gripper, on_exit=[EmitEvent(event=Shutdown())])),
+        *grippers,
+        # The demo ends when every gripper has done max_trials.
+        *[RegisterEventHandler(OnProcessExit(target_action=g, on_exit=_one_done)) for g in grippers],
     ]
+
+
+def _gripper_count(given):
+    try:
+        count = int(given)
+    except ValueError:
+        raise RuntimeError(f"grippers:={given!r}: expected a whole number from 1 to 64") from None
+    if not 1 <= count <= 64:
+        raise RuntimeError(f"grippers:={given!r}: expected a whole number from 1 to 64")
+    return count
+
+
+def _jammed_gripper(given, count):
+    if given == "":
+        return count - 1
+    if given == "none":
+        return None
+    try:
+        index = int(given)
+    except ValueError:
+        index = -1
+    if not 0 <= index < count:
+        raise RuntimeError(f"jam_gripper:={given!r}: expected none or an index from 0 to {count - 1}")
+    return index
 
 
 def generate_launch_description():
@@ -84,5 +165,11 @@ def generate_launch_description():
                               description="Parameter file for both nodes"),
         DeclareLaunchArgument("use_sim_time", default_value="false",
                               description="Stamp messages with /clock (rosgraph_msgs/msg/Clock)"),
+        DeclareLaunchArgument("grippers", default_value="1",
+                              description="Simulated grippers on the one learner (1 to 64); more than 1: "
+                                          "a fleet, gripper i with source gripper_<i> and seed 1 + i"),
+        DeclareLaunchArgument("jam_gripper", default_value="",
+                              description="With grippers > 1: the index of the one gripper that jams "
+                                          "(default: the last), or none"),
         OpaqueFunction(function=_nodes),
     ])
