@@ -245,7 +245,9 @@ def test_diagnostics_rosout_and_latched_map_images(learner, rclpy_node):
         for s in subs:
             rclpy_node.destroy_subscription(s)
     names = [s.name for s in diags[-1].status]
-    assert len(names) == 10 and any("map z_up/z" in n for n in names), names
+    # The learner, nine maps, and the fleet (OK: one source cannot depart).
+    assert len(names) == 11 and any("map z_up/z" in n for n in names), names
+    assert names[-1] == "feasibility_node: fleet" and diags[-1].status[-1].level == DiagnosticStatus.OK, diags[-1].status[-1]
     keys = {kv.key for kv in diags[-1].status[1].values}
     assert {"store_size", "last_rebuild_age_s", "rebuilds"} <= keys
     img = images[-1]
