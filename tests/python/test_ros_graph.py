@@ -228,7 +228,7 @@ def test_parameters_list_get_set_and_refuse(learner, rclpy_node):
 
 
 def test_diagnostics_rosout_and_latched_map_images(learner, rclpy_node):
-    from diagnostic_msgs.msg import DiagnosticArray
+    from diagnostic_msgs.msg import DiagnosticArray, DiagnosticStatus
     from rcl_interfaces.msg import Log
     from sensor_msgs.msg import Image
 
