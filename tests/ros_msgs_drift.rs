@@ -4,7 +4,9 @@
 //!
 //! The test parses the `.msg`/`.srv` files, serializes a sample of each Rust
 //! type through a recording serde serializer, and compares names, order,
-//! types and constants.
+//! types and constants. It also computes each interface's REP 2011 type hash
+//! from the files, as rosidl does, and compares it with the hash the Rust
+//! type announces on its endpoints.
 
 use std::path::PathBuf;
 
@@ -12,7 +14,9 @@ use darling_grasp::ros::msgs::{
     GraspCandidate, GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome,
 };
 use darling_grasp::ros::std_msgs::Time;
+use ros2_client::TypeHash;
 use serde::Serialize;
+use sha2::{Digest, Sha256};
 
 mod ros_schema;
 use ros_schema::{Shape, shape_of};
@@ -220,5 +224,176 @@ fn the_parser_sees_every_field() {
             "object_extents",
             "success"
         ]
+    );
+}
+
+// REP 2011 type hashes. rosidl (rosidl_generator_type_description) hashes
+// the JSON of a type's description (its fields and every type it refers to,
+// sorted by name; no constants, no comments, no default values) with SHA-256
+// and writes `RIHS01_<hex>` into the installed `share/<pkg>/<msg|srv>/*.json`.
+
+/// The field type id of `type_description_interfaces/msg/FieldType` and the
+/// full name of the nested type, if any.
+fn field_type(ty: &str) -> (u32, String) {
+    if let Some(elem) = ty.strip_suffix("[]") {
+        let (id, nested) = field_type(elem);
+        assert!(id < 48, "nested sequences are not ROS types: {ty}");
+        return (id + 144, nested); // unbounded sequence
+    }
+    assert!(
+        !ty.contains(['[', '<', '=']),
+        "arrays, bounded sequences and bounded strings are not used here; add {ty}"
+    );
+    let id = match ty {
+        "int8" => 2,
+        "uint8" | "char" => 3,
+        "int16" => 4,
+        "uint16" => 5,
+        "int32" => 6,
+        "uint32" => 7,
+        "int64" => 8,
+        "uint64" => 9,
+        "float32" => 10,
+        "float64" => 11,
+        "bool" => 15,
+        "byte" => 16,
+        "string" => 17,
+        "wstring" => 18,
+        nested => return (1, nested_name(nested)),
+    };
+    (id, String::new())
+}
+
+/// `pkg/msg/T` of a nested field type (`pkg/T`, or `T` of this package).
+fn nested_name(ty: &str) -> String {
+    match ty.split_once('/') {
+        Some((pkg, name)) => format!("{pkg}/msg/{name}"),
+        None => format!("{}/msg/{ty}", darling_grasp::ros::msgs::PACKAGE),
+    }
+}
+
+/// The fields of a type a described type refers to.
+fn referenced_fields(type_name: &str) -> Vec<IdlField> {
+    let field = |name: &str, ty: &str| IdlField {
+        name: name.into(),
+        ty: ty.into(),
+    };
+    match type_name.split_once("/msg/") {
+        Some(("builtin_interfaces", "Time")) => {
+            vec![field("sec", "int32"), field("nanosec", "uint32")]
+        }
+        Some((pkg, name)) if pkg == darling_grasp::ros::msgs::PACKAGE => {
+            read_idl(&format!("msg/{name}.msg")).remove(0).fields
+        }
+        _ => panic!("referenced type {type_name} is not known to this test; add it"),
+    }
+}
+
+fn description_json(type_name: &str, fields: &[IdlField]) -> String {
+    assert!(
+        !fields.is_empty(),
+        "{type_name}: empty messages get a dummy field; add it"
+    );
+    let fields: Vec<String> = fields
+        .iter()
+        .map(|f| {
+            let (id, nested) = field_type(&f.ty);
+            format!(
+                "{{\"name\": \"{}\", \"type\": {{\"type_id\": {id}, \"capacity\": 0, \
+                 \"string_capacity\": 0, \"nested_type_name\": \"{nested}\"}}}}",
+                f.name
+            )
+        })
+        .collect();
+    format!(
+        "{{\"type_name\": \"{type_name}\", \"fields\": [{}]}}",
+        fields.join(", ")
+    )
+}
+
+/// The RIHS01 hash of `type_name` with `fields`, as rosidl computes it.
+fn rihs01(type_name: &str, fields: &[IdlField]) -> String {
+    let mut referenced = std::collections::BTreeMap::new();
+    let mut todo: Vec<String> = fields.iter().map(|f| field_type(&f.ty).1).collect();
+    while let Some(name) = todo.pop() {
+        if name.is_empty() || referenced.contains_key(&name) {
+            continue;
+        }
+        let nested = referenced_fields(&name);
+        todo.extend(nested.iter().map(|f| field_type(&f.ty).1));
+        referenced.insert(name.clone(), description_json(&name, &nested));
+    }
+    let json = format!(
+        "{{\"type_description\": {}, \"referenced_type_descriptions\": [{}]}}",
+        description_json(type_name, fields),
+        referenced.into_values().collect::<Vec<_>>().join(", ")
+    );
+    let digest = Sha256::digest(json.as_bytes());
+    let hex: String = digest.iter().map(|b| format!("{b:02x}")).collect();
+    format!("RIHS01_{hex}")
+}
+
+fn announced(hash: Option<TypeHash>, what: &str) -> String {
+    hash.unwrap_or_else(|| panic!("{what} announces no type hash"))
+        .to_string()
+}
+
+#[test]
+fn the_hash_is_rosidls() {
+    // Guards the test itself: the hash of builtin_interfaces/msg/Time that
+    // rosidl writes into every description referring to it.
+    let time = referenced_fields("builtin_interfaces/msg/Time");
+    assert_eq!(
+        rihs01("builtin_interfaces/msg/Time", &time),
+        "RIHS01_b106235e25a4c5ed35098aa0a61a3ee9c9b18d197f398b0e4206cea9acf9c197"
+    );
+}
+
+#[test]
+fn grasp_outcome_type_hash_matches_msg() {
+    let idl = read_idl("msg/GraspOutcome.msg");
+    assert_eq!(
+        announced(GraspOutcome::type_name().type_hash(), "GraspOutcome"),
+        rihs01("darling_grasp_msgs/msg/GraspOutcome", &idl[0].fields)
+    );
+}
+
+#[test]
+fn grasp_feasibility_type_hashes_match_srv() {
+    let idl = read_idl("srv/GraspFeasibility.srv");
+    let service = GraspFeasibilityResponse::service_type_name();
+    assert_eq!(
+        announced(service.request_type_hash(), "GraspFeasibility_Request"),
+        rihs01("darling_grasp_msgs/srv/GraspFeasibility_Request", &idl[0].fields)
+    );
+    assert_eq!(
+        announced(service.response_type_hash(), "GraspFeasibility_Response"),
+        rihs01("darling_grasp_msgs/srv/GraspFeasibility_Response", &idl[1].fields)
+    );
+}
+
+#[test]
+fn type_hashes_parse_and_encode_as_rmw_does() {
+    let text = "RIHS01_92b0bc89da15031008c28301031e8a15c39b1958935a3bf21bfc891a457238ca";
+    let hash = TypeHash::parse(text).expect("a valid hash");
+    assert_eq!(hash.to_string(), text);
+    assert_eq!(hash, TypeHash::rihs01(text));
+    // rmw_dds_common::encode_type_hash_for_user_data_qos
+    assert_eq!(hash.user_data(), format!("typehash={text};").into_bytes());
+    for bad in [
+        String::new(),
+        "RIHS01_".to_owned(),
+        text[..text.len() - 1].to_owned(),
+        format!("{text}0"),
+        text.replace("RIHS01", "RIHS02"),
+        text.replace('a', "A"),
+        text.replace('9', "g"),
+    ] {
+        assert!(TypeHash::parse(&bad).is_err(), "{bad}");
+    }
+    assert!(ros2_client::type_hash::builtin("rcl_interfaces::msg::dds_::ParameterEvent_").is_some());
+    assert_eq!(
+        ros2_client::type_hash::builtin("std_msgs::msg::dds_::String_"),
+        None
     );
 }

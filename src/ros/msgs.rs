@@ -5,13 +5,24 @@
 //! decode, it silently decodes garbage. `tests/ros_msgs_drift.rs` parses the
 //! interface files and compares them with these types field by field.
 
-use ros2_client::{Message, MessageTypeName, ServiceTypeName};
+use ros2_client::{Message, MessageTypeName, ServiceTypeName, TypeHash};
 use serde::{Deserialize, Serialize};
 
 use super::std_msgs::Time;
 
 /// Name of the interface package in `msg/`.
 pub const PACKAGE: &str = "darling_grasp_msgs";
+
+// The REP 2011 hashes every endpoint announces, from the `type_hashes` of
+// the built package's `share/darling_grasp_msgs/{msg,srv}/*.json`; a changed
+// interface file changes them, and `tests/python/test_type_hashes.py` fails
+// until they are updated.
+const GRASP_OUTCOME_HASH: TypeHash =
+    TypeHash::rihs01("RIHS01_92b0bc89da15031008c28301031e8a15c39b1958935a3bf21bfc891a457238ca");
+const GRASP_FEASIBILITY_REQUEST_HASH: TypeHash =
+    TypeHash::rihs01("RIHS01_94c77c932f2c831d02fcbd379c390d64b5c707a4bd9a1f5f7e45bdec31456681");
+const GRASP_FEASIBILITY_RESPONSE_HASH: TypeHash =
+    TypeHash::rihs01("RIHS01_4a030fd7793649581f5d7dc7fa34358d6c29f668deedba207625616424394bfe");
 
 /// `darling_grasp_msgs/msg/GraspOutcome`: the outcome of one grasp trial.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
@@ -37,7 +48,7 @@ impl Message for GraspOutcome {}
 impl GraspOutcome {
     /// The ROS type name.
     pub fn type_name() -> MessageTypeName {
-        MessageTypeName::new(PACKAGE, "GraspOutcome")
+        MessageTypeName::new(PACKAGE, "GraspOutcome").with_type_hash(GRASP_OUTCOME_HASH)
     }
 }
 
@@ -122,5 +133,6 @@ impl GraspFeasibilityResponse {
     /// The ROS service type name.
     pub fn service_type_name() -> ServiceTypeName {
         ServiceTypeName::new(PACKAGE, "GraspFeasibility")
+            .with_type_hashes(GRASP_FEASIBILITY_REQUEST_HASH, GRASP_FEASIBILITY_RESPONSE_HASH)
     }
 }

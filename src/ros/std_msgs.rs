@@ -2,8 +2,23 @@
 //! from their upstream definitions (builtin_interfaces, std_msgs, std_srvs,
 //! diagnostic_msgs, sensor_msgs).
 
-use ros2_client::{Message, MessageTypeName, ServiceTypeName};
+use ros2_client::{Message, MessageTypeName, ServiceTypeName, TypeHash};
 use serde::{Deserialize, Serialize};
+
+// The REP 2011 hashes their endpoints announce, from the `type_hashes` of
+// the packages' `share/<package>/{msg,srv}/<Type>.json` (Jazzy and Kilted
+// agree); `tests/python/test_type_hashes.py` compares every endpoint's hash
+// with rclpy's for the same type.
+const FLOAT64_HASH: TypeHash =
+    TypeHash::rihs01("RIHS01_705ba9c3d1a09df43737eb67095534de36fd426c0587779bda2bc51fe790182a");
+const SET_BOOL_REQUEST_HASH: TypeHash =
+    TypeHash::rihs01("RIHS01_c62fbb99d94e1b25e8ef9e109f9581956bb1b3361a45a4e5810c36a90d29932e");
+const SET_BOOL_RESPONSE_HASH: TypeHash =
+    TypeHash::rihs01("RIHS01_d0814e7f7b4880ab77e9c57426c7aa1562ab69f11eef8e2e968812f9cbd0b059");
+const DIAGNOSTIC_ARRAY_HASH: TypeHash =
+    TypeHash::rihs01("RIHS01_5a8a36efb05fb25070fa0fb3810290c0e6cd4862b54a8fb975a1ee8dc55a333e");
+const IMAGE_HASH: TypeHash =
+    TypeHash::rihs01("RIHS01_d31d41a9a4c4bc8eae9be757b0beed306564f7526c88ea6a4588fb9582527d47");
 
 /// `builtin_interfaces/msg/Time`, kept as the two wire fields so that the
 /// interface drift test can see them.
@@ -61,7 +76,7 @@ impl Message for Float64 {}
 impl Float64 {
     /// The ROS type name.
     pub fn type_name() -> MessageTypeName {
-        MessageTypeName::new("std_msgs", "Float64")
+        MessageTypeName::new("std_msgs", "Float64").with_type_hash(FLOAT64_HASH)
     }
 }
 
@@ -87,6 +102,7 @@ impl SetBoolResponse {
     /// The ROS service type name.
     pub fn service_type_name() -> ServiceTypeName {
         ServiceTypeName::new("std_srvs", "SetBool")
+            .with_type_hashes(SET_BOOL_REQUEST_HASH, SET_BOOL_RESPONSE_HASH)
     }
 }
 
@@ -140,7 +156,7 @@ impl Message for DiagnosticArray {}
 impl DiagnosticArray {
     /// The ROS type name.
     pub fn type_name() -> MessageTypeName {
-        MessageTypeName::new("diagnostic_msgs", "DiagnosticArray")
+        MessageTypeName::new("diagnostic_msgs", "DiagnosticArray").with_type_hash(DIAGNOSTIC_ARRAY_HASH)
     }
 }
 
@@ -167,6 +183,6 @@ impl Message for Image {}
 impl Image {
     /// The ROS type name.
     pub fn type_name() -> MessageTypeName {
-        MessageTypeName::new("sensor_msgs", "Image")
+        MessageTypeName::new("sensor_msgs", "Image").with_type_hash(IMAGE_HASH)
     }
 }
