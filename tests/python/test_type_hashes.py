@@ -9,6 +9,7 @@ import json
 import pathlib
 import re
 import sys
+from collections import Counter
 
 from conftest import spin_until
 from test_ros_user import start
@@ -27,6 +28,37 @@ def our_endpoints(node):
                 if info.node_name in NODES and info.node_namespace == NS:
                     found.append((topic, kind, ros_type(info.topic_type), str(info.topic_type_hash)))
     return found
+
+
+PARAMETER_SERVICES = ["describe_parameters", "get_parameter_types", "get_parameters",
+                      "list_parameters", "set_parameters", "set_parameters_atomically"]
+
+
+def expected_endpoints():
+    """(topic, kind) -> how many endpoints the two nodes have there."""
+    expected = Counter()
+
+    def server(name):
+        expected["rq" + name + "Request", "subscription"] += 1
+        expected["rr" + name + "Reply", "publisher"] += 1
+
+    for node in ("feasibility_node", "gripper_sim"):
+        for service in PARAMETER_SERVICES:
+            server(f"{NS}/{node}/{service}")
+        for topic in ("rt/clock", "rt/rosout", "rt/parameter_events", "ros_discovery_info"):
+            expected[topic, "subscription" if topic == "rt/clock" else "publisher"] += 1
+    server(NS + "/grasp_feasibility")
+    server(NS + "/gripper_sim/jam")
+    expected["rq" + NS + "/grasp_feasibilityRequest", "publisher"] += 1  # the gripper's client
+    expected["rr" + NS + "/grasp_feasibilityReply", "subscription"] += 1
+    expected["rt" + NS + "/grasp_outcomes", "publisher"] += 1
+    expected["rt" + NS + "/grasp_outcomes", "subscription"] += 1
+    expected["rt" + NS + "/grasp_feasibility_error", "publisher"] += 1
+    expected["rt/diagnostics", "publisher"] += 1
+    for orientation in ("x_up", "y_up", "z_up"):
+        for approach in "xyz":
+            expected[f"rt{NS}/selection_maps/{orientation}/{approach}", "publisher"] += 1
+    return expected
 
 
 def ros_type(dds_type):
@@ -75,24 +107,16 @@ def test_every_endpoint_announces_rclpys_type_hash(rclpy_node, ros_env, tmp_path
     gripper = start("gripper_sim_node", NS, ros_env, tmp_path, "use_sim_time:=true",
                     "rate_hz:=20.0", "eval_every:=1000000", "startup_timeout_s:=600.0")
     try:
-        expected_topics = {
-            "rt" + NS + "/grasp_outcomes", "rq" + NS + "/grasp_feasibilityRequest",
-            "rr" + NS + "/grasp_feasibilityReply", "rt/clock", "rt/rosout", "rt/parameter_events",
-            "rt/diagnostics", "ros_discovery_info",
-            "rq" + NS + "/feasibility_node/set_parametersRequest",
-            "rr" + NS + "/gripper_sim/describe_parametersReply",
-        }
+        expected = expected_endpoints()
         endpoints = []
 
         def complete():
             endpoints[:] = our_endpoints(rclpy_node)
-            return expected_topics <= {e[0] for e in endpoints}
+            return not expected - Counter((e[0], e[1]) for e in endpoints)
 
         if not spin_until(rclpy_node, complete, 30):
-            missing = expected_topics - {e[0] for e in endpoints}
-            seen = {t: [(i.node_namespace, i.node_name) for i in rclpy_node.get_publishers_info_by_topic(t, no_mangle=True)
-                        + rclpy_node.get_subscriptions_info_by_topic(t, no_mangle=True)] for t in missing}
-            raise AssertionError(f"missing {missing}, their endpoints {seen}:\n{learner.text()}\n{gripper.text()}")
+            missing = expected - Counter((e[0], e[1]) for e in endpoints)
+            raise AssertionError(f"endpoints not discovered: {dict(missing)}:\n{learner.text()}\n{gripper.text()}")
         types = sorted({e[2] for e in endpoints})
         reference = {}
         for index, type_name in enumerate(types):
@@ -104,7 +128,6 @@ def test_every_endpoint_announces_rclpys_type_hash(rclpy_node, ros_env, tmp_path
         assert not wrong, f"endpoints whose hash is not rclpy's ({len(wrong)} of {len(endpoints)}): {wrong}"
         # Service types carry their request and reply hashes, not the service's.
         assert "darling_grasp_msgs/srv/GraspFeasibility_Request" in reference
-        assert len(endpoints) >= 40, endpoints
     finally:
         gripper.stop()
         learner.stop()
