@@ -116,7 +116,10 @@ def test_every_endpoint_announces_rclpys_type_hash(rclpy_node, ros_env, tmp_path
 
         if not spin_until(rclpy_node, complete, 30):
             missing = expected - Counter((e[0], e[1]) for e in endpoints)
-            raise AssertionError(f"endpoints not discovered: {dict(missing)}:\n{learner.text()}\n{gripper.text()}")
+            seen = {t: [(i.node_namespace, i.node_name) for i in rclpy_node.get_publishers_info_by_topic(t, no_mangle=True)
+                        + rclpy_node.get_subscriptions_info_by_topic(t, no_mangle=True)] for t, _ in missing}
+            raise AssertionError(f"endpoints not discovered: {dict(missing)}, the nodes there: {seen}, "
+                                 f"nodes: {rclpy_node.get_node_names_and_namespaces()}:\n{learner.text()}\n{gripper.text()}")
         types = sorted({e[2] for e in endpoints})
         reference = {}
         for index, type_name in enumerate(types):
