@@ -20,9 +20,9 @@ pub const PACKAGE: &str = "darling_grasp_msgs";
 const GRASP_OUTCOME_HASH: TypeHash =
     TypeHash::rihs01("RIHS01_92b0bc89da15031008c28301031e8a15c39b1958935a3bf21bfc891a457238ca");
 const GRASP_FEASIBILITY_REQUEST_HASH: TypeHash =
-    TypeHash::rihs01("RIHS01_94c77c932f2c831d02fcbd379c390d64b5c707a4bd9a1f5f7e45bdec31456681");
+    TypeHash::rihs01("RIHS01_1611965f55bde8c9e1e49e835333095e4e6f4223d42e5bc03cbc95736a18fc50");
 const GRASP_FEASIBILITY_RESPONSE_HASH: TypeHash =
-    TypeHash::rihs01("RIHS01_4a030fd7793649581f5d7dc7fa34358d6c29f668deedba207625616424394bfe");
+    TypeHash::rihs01("RIHS01_62e4355f882200b36e17398ed1c7009c732a63dce162faecbb468ad2ad37a868");
 
 /// `darling_grasp_msgs/msg/GraspOutcome`: the outcome of one grasp trial.
 #[derive(Debug, Clone, PartialEq, Default, Serialize, Deserialize)]
