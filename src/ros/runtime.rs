@@ -211,100 +211,165 @@ pub async fn shutdown_signal() {
     }
 }
 
-/// How often [`dds_stopped`] checks the DDS threads.
+/// How often the liveness watch ([`participant_stopped`]) checks the DDS
+/// participant.
 pub const LIVENESS_PERIOD: Duration = Duration::from_secs(1);
 
-/// The longest the process may stand still (SIGSTOP, a debugger, a frozen
-/// container) and still carry on: 6 s, the lease (five
-/// [`ANNOUNCEMENT_PERIOD`]s) less the two periods its last announcement may
-/// have been sent before the stop and a margin.
-///
-/// A peer that heard nothing from the node for its lease drops it, and a
-/// RustDDS peer does not learn the endpoints of a participant with the same
-/// identity again when it comes back (it has read them once), so the node
-/// would answer no one. After a longer stop the node stops with an error so
-/// that its supervisor starts it afresh (a new identity); its durable state
-/// and the publishers' re-sending lose nothing. Shorter stops (and ptrace
-/// attaches, EINTR anywhere) it rides through.
-pub const STALL_LIMIT: Duration = Duration::from_secs(6);
+/// How much longer than [`LIVENESS_PERIOD`] a check may come before the
+/// time in between counts as a stop of the process (SIGSTOP, a debugger, a
+/// frozen container, or a starved machine) rather than as running time.
+pub const STOP_NOTICE: Duration = Duration::from_millis(500);
 
-/// Resolves, with the error to stop the node with, once `running` (checked
-/// every `period`) says the DDS machinery stopped, or once two checks are
-/// further apart than `stall_limit` (the process stood still).
-///
-/// A participant whose event loop or discovery thread has ended sends and
-/// receives nothing, while the process looks healthy; stopping with an error
-/// (exit code 1) lets a supervisor restart the node.
-pub async fn dds_stopped(
-    running: impl Fn() -> bool,
-    stood_still: impl Fn() -> Duration,
-    period: Duration,
-    stall_limit: Duration,
-) -> anyhow::Error {
-    let mut tick = tokio::time::interval(period);
-    tick.set_missed_tick_behavior(tokio::time::MissedTickBehavior::Delay);
-    loop {
-        tick.tick().await;
-        let stood_still = stood_still();
-        if !running() {
-            return anyhow!(
-                "the DDS participant's event loop stopped: this node can no longer send or \
-                 receive; stopping so that it can be restarted"
-            );
-        }
-        if stood_still > stall_limit {
-            return anyhow!(
-                "this process stood still for {:.1} s (stopped or traced), longer than {} s: its \
-                 DDS peers have dropped it and would not match it again; stopping so that it can \
-                 be restarted (nothing committed is lost; re-sent outcomes are learned)",
-                stood_still.as_secs_f64(),
-                stall_limit.as_secs()
-            );
-        }
-    }
+/// How long the participant's event loop may make no turn while the process
+/// runs before the node calls its DDS machinery dead: 20 s. The loop turns
+/// at least every 2 s even when idle (RustDDS's poll cap), so this is ten
+/// missed turns; time the process stood still does not count.
+pub const EVENT_LOOP_LIMIT: Duration = Duration::from_secs(20);
+
+/// What one liveness check concludes.
+#[derive(Debug, Clone, PartialEq)]
+pub enum Verdict {
+    /// The DDS machinery runs.
+    Alive,
+    /// The process stood still this long between two checks and carries on.
+    /// Its peers may have dropped it meanwhile (their lease is
+    /// [`ANNOUNCEMENT_PERIOD`] × 5); they match it again from its next
+    /// announcement (patch 0010 of `vendor/rustdds`), and publishers that
+    /// re-send to a new reader fill the gap.
+    Stood(Duration),
+    /// The DDS machinery stopped: the node can no longer send or receive.
+    Dead(String),
 }
 
-/// [`dds_stopped`] for the participant of `context`, with the process's
-/// stops measured by [`stall_watch`].
-pub fn participant_stopped(context: &Context) -> impl Future<Output = anyhow::Error> + use<> {
-    let participant = context.domain_participant().clone();
-    let longest = stall_watch(LIVENESS_PERIOD);
-    dds_stopped(
-        move || participant.background_threads_running(),
-        move || Duration::from_millis(longest.swap(0, std::sync::atomic::Ordering::Relaxed)),
-        LIVENESS_PERIOD,
-        STALL_LIMIT,
-    )
+/// The liveness check's memory between checks: tells a process that was
+/// not running (every thread stopped, so the check itself came late) from
+/// a participant whose threads ended or whose event loop stopped turning
+/// while the process ran.
+#[derive(Debug, Default)]
+pub struct Liveness {
+    turns: u64,
+    /// Running time since the event loop last turned.
+    still_for: Duration,
 }
 
-/// The longest the whole process stood still since last read (in ms): a
-/// thread of its own sleeps `period` at a time and notes how much longer
-/// each sleep took. A SIGSTOP or a debugger stops it with every other
-/// thread; a busy or blocked node loop does not, so load is not taken for
-/// a stop (the node's loop, measured instead, once lagged 7.7 s on a
-/// loaded machine). The thread ends once the returned handle is dropped.
-pub fn stall_watch(period: Duration) -> std::sync::Arc<std::sync::atomic::AtomicU64> {
-    use std::sync::atomic::{AtomicU64, Ordering};
-    let longest = std::sync::Arc::new(AtomicU64::new(0));
-    let noted = std::sync::Arc::downgrade(&longest);
-    let spawned = std::thread::Builder::new()
-        .name("stall watch".into())
-        .spawn(move || {
-            loop {
-                let start = std::time::Instant::now();
-                std::thread::sleep(period);
-                let Some(longest) = noted.upgrade() else { break };
-                let over = start.elapsed().saturating_sub(period);
-                longest.fetch_max(
-                    u64::try_from(over.as_millis()).unwrap_or(u64::MAX),
-                    Ordering::Relaxed,
-                );
+impl Liveness {
+    /// One check, `elapsed` after the previous one (which was meant to be
+    /// `period` ago), seeing the participant's `running` threads and its
+    /// event loop's `turns` so far.
+    pub fn check(&mut self, running: bool, turns: u64, period: Duration, elapsed: Duration) -> Verdict {
+        if !running {
+            return Verdict::Dead("the DDS participant's event loop or discovery thread stopped".to_owned());
+        }
+        let moved = turns != self.turns;
+        self.turns = turns;
+        let late = elapsed.saturating_sub(period);
+        if moved {
+            self.still_for = Duration::ZERO;
+        } else if late <= STOP_NOTICE {
+            self.still_for += elapsed;
+            if self.still_for > EVENT_LOOP_LIMIT {
+                return Verdict::Dead(format!(
+                    "the DDS participant's event loop made no turn in {:.0} s of running time",
+                    self.still_for.as_secs_f64()
+                ));
             }
-        });
-    if let Err(e) = spawned {
-        log::warn!("cannot start the stall watch (long stops go unnoticed): {e}");
+        }
+        if late > STOP_NOTICE {
+            Verdict::Stood(late)
+        } else {
+            Verdict::Alive
+        }
     }
-    longest
+}
+
+/// Resolves, with the error to stop the node with, once the participant of
+/// `context` stops working: its event loop or discovery thread ended, or
+/// its event loop made no turn for [`EVENT_LOOP_LIMIT`] while the process
+/// ran. A stop of the whole process, of any length, is logged and ridden
+/// through.
+///
+/// A dead participant sends and receives nothing while the process looks
+/// healthy; stopping with an error (exit code 1) lets a supervisor restart
+/// the node. The checks run on a thread of their own, which a busy or
+/// blocked node loop does not delay (the node's loop once lagged 7.7 s on a
+/// loaded machine), but which a SIGSTOP or a debugger stops with every
+/// other thread: it then wakes late, and that is how a stop is told.
+pub fn participant_stopped(context: &Context) -> impl Future<Output = anyhow::Error> + use<> {
+    type Shared = std::sync::Arc<std::sync::Mutex<Option<ros2_client::dds::rustdds::DomainParticipant>>>;
+    /// Lends the participant to the watch's thread for as long as the
+    /// returned future lives: dropping the future drops this handle of the
+    /// participant there and then (a clean shutdown of the participant then
+    /// follows the node's own order), and the thread ends at its next check.
+    struct Lent(Shared);
+    impl Drop for Lent {
+        fn drop(&mut self) {
+            let taken = self.0.lock().ok().and_then(|mut g| g.take());
+            drop(taken);
+        }
+    }
+    let lent = Lent(std::sync::Arc::new(std::sync::Mutex::new(Some(
+        context.domain_participant().clone(),
+    ))));
+    let shared = std::sync::Arc::clone(&lent.0);
+    let (tx, rx) = tokio::sync::oneshot::channel::<String>();
+    let spawned = std::thread::Builder::new()
+        .name("liveness watch".into())
+        .spawn(move || {
+            watch_liveness(
+                || {
+                    let g = shared.lock().ok()?;
+                    let p = g.as_ref()?;
+                    Some((p.background_threads_running(), p.event_loop_turns()))
+                },
+                tx,
+            )
+        });
+    if let Err(e) = &spawned {
+        log::warn!("cannot start the liveness watch (a dead participant goes unnoticed): {e}");
+    }
+    async move {
+        let _lent = lent;
+        match rx.await {
+            Ok(why) => anyhow!(
+                "{why}: this node can no longer send or receive; stopping so that it can be restarted"
+            ),
+            Err(_) => std::future::pending().await,
+        }
+    }
+}
+
+/// The liveness watch's thread: checks every [`LIVENESS_PERIOD`] until the
+/// participant is dead (the reason sent on `tx`) or nobody listens any more
+/// (`probe`, which gives whether the participant's threads run and its
+/// event loop's turns, gives `None`).
+fn watch_liveness(probe: impl Fn() -> Option<(bool, u64)>, tx: tokio::sync::oneshot::Sender<String>) {
+    let mut liveness = Liveness::default();
+    let mut last = std::time::Instant::now();
+    while !tx.is_closed() {
+        std::thread::sleep(LIVENESS_PERIOD);
+        let now = std::time::Instant::now();
+        let Some((running, turns)) = probe() else { return };
+        let verdict = liveness.check(running, turns, LIVENESS_PERIOD, now - last);
+        last = now;
+        match verdict {
+            Verdict::Alive => {}
+            Verdict::Stood(d) => log::warn!(
+                "this process stood still for {:.1} s (stopped, traced or starved); carrying on{}",
+                d.as_secs_f64(),
+                if d > ANNOUNCEMENT_PERIOD * 3 {
+                    " (its DDS peers may have dropped it meanwhile; they match it again from its \
+                     next announcement)"
+                } else {
+                    ""
+                }
+            ),
+            Verdict::Dead(why) => {
+                // A node that stopped listening meanwhile needs no reason.
+                let _ = tx.send(why);
+                return;
+            }
+        }
+    }
 }
 
 /// Help text shared by both nodes' `--help`.
@@ -403,64 +468,59 @@ where
 
 #[cfg(test)]
 mod tests {
-    use std::{cell::Cell, rc::Rc};
-
     use super::*;
 
-    #[test]
-    fn dds_stopped_resolves_once_the_threads_stop_and_not_before() {
-        let rt = tokio::runtime::Builder::new_current_thread()
-            .enable_time()
-            .build()
-            .expect("runtime");
-        rt.block_on(async {
-            let running = Rc::new(Cell::new(true));
-            let probe = Rc::clone(&running);
-            let checks = Rc::new(Cell::new(0u32));
-            let counted = Rc::clone(&checks);
-            let watch = dds_stopped(
-                move || {
-                    counted.set(counted.get() + 1);
-                    probe.get()
-                },
-                || Duration::ZERO,
-                Duration::from_millis(5),
-                Duration::from_secs(3600),
-            );
-            tokio::pin!(watch);
-            // While running it checks again and again and never resolves.
-            while checks.get() < 20 {
-                assert!(
-                    tokio::time::timeout(Duration::from_millis(50), &mut watch)
-                        .await
-                        .is_err(),
-                    "resolved while running"
-                );
-            }
-            running.set(false);
-            let err = tokio::time::timeout(Duration::from_secs(30), &mut watch)
-                .await
-                .expect("a stopped participant is reported");
-            assert!(err.to_string().contains("event loop stopped"), "{err}");
+    const P: Duration = LIVENESS_PERIOD;
 
-            // A stop of the whole thread longer than the limit is reported too.
-            let checks = Rc::new(Cell::new(0u32));
-            let counted = Rc::clone(&checks);
-            let stood = Rc::clone(&checks);
-            let watch = dds_stopped(
-                move || {
-                    counted.set(counted.get() + 1);
-                    true
-                },
-                move || Duration::from_millis(if stood.get() == 9 { 300 } else { 0 }),
-                Duration::from_millis(5),
-                Duration::from_millis(200),
+    #[test]
+    fn a_stop_of_any_length_is_ridden_through() {
+        let mut l = Liveness::default();
+        assert_eq!(l.check(true, 1, P, P), Verdict::Alive);
+        // Every thread stopped: the check comes late and the loop made no turn.
+        for stop in [3, 15, 600, 86_400] {
+            let stop = Duration::from_secs(stop);
+            assert_eq!(l.check(true, 1, P, P + stop), Verdict::Stood(stop));
+        }
+        // Back: the loop turns again.
+        assert_eq!(l.check(true, 2, P, P), Verdict::Alive);
+    }
+
+    #[test]
+    fn a_loop_that_stops_turning_while_the_process_runs_is_dead() {
+        let mut l = Liveness::default();
+        assert_eq!(l.check(true, 5, P, P), Verdict::Alive);
+        let mut checks = 0;
+        let why = loop {
+            checks += 1;
+            assert!(checks < 1000, "never reported");
+            // Checks on time, the loop stands still; a stop in between does not count.
+            let elapsed = if checks == 3 {
+                P + Duration::from_secs(60)
+            } else {
+                P
+            };
+            match l.check(true, 5, P, elapsed) {
+                Verdict::Dead(why) => break why,
+                Verdict::Stood(_) => assert_eq!(checks, 3),
+                Verdict::Alive => {}
+            }
+        };
+        assert!(why.contains("no turn"), "{why}");
+        // Twenty-one seconds of running time, the stop not among them.
+        assert_eq!(checks, 22);
+    }
+
+    #[test]
+    fn a_turn_resets_the_count_and_ended_threads_are_dead_at_once() {
+        let mut l = Liveness::default();
+        for turn in 0..100 {
+            // Turning every 15 s of running time (a slow loop) is alive.
+            let turns = turn / 15;
+            assert_ne!(
+                std::mem::discriminant(&l.check(true, turns, P, P)),
+                std::mem::discriminant(&Verdict::Dead(String::new()))
             );
-            let err = tokio::time::timeout(Duration::from_secs(30), watch)
-                .await
-                .expect("a stall is reported");
-            assert!(err.to_string().contains("stood still"), "{err}");
-            assert_eq!(checks.get(), 10, "reported at the stall, not before");
-        });
+        }
+        assert!(matches!(l.check(false, 100, P, P), Verdict::Dead(w) if w.contains("stopped")));
     }
 }

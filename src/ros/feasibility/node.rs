@@ -16,8 +16,9 @@
 //! in the node's own bounded, counted queues
 //! ([`super::state::MAX_UNLEARNED`]). Images and /diagnostics
 //! go out only while a reader is matched ([`crate::ros::readers`] says why).
-//! Once a second the loop checks that the DDS threads still run
-//! ([`runtime::participant_stopped`]) and stops with an error if not.
+//! A liveness watch ([`runtime::participant_stopped`]) checks once a second
+//! that the DDS threads still run and turn; the node stops with an error if
+//! not, and rides through a stop of the whole process of any length.
 
 use std::{cell::RefCell, collections::VecDeque, rc::Rc, sync::Arc, time::Instant};
 

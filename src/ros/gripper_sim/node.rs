@@ -182,6 +182,9 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
     let context = runtime::create_context(&setup)?;
     let mut node = runtime::create_node(&context, &setup)?;
     runtime::attach_rosout(&node);
+    // Holds a handle of the participant: dropped with the other locals, before
+    // the context is dropped explicitly below.
+    let mut dds_stopped = Box::pin(runtime::participant_stopped(&context));
 
     let outcome_name = runtime::ros_name(&setup, store.string("outcome_topic").unwrap_or_default())?;
     let outcome_topic = node
@@ -259,6 +262,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
             log::info!("stopped while waiting for the feasibility node");
             return Ok(Vec::new());
         }
+        e = &mut dds_stopped => return Err(e),
         r = tokio::time::timeout(timeout, ready) => if r.is_err() {
             return Err(anyhow!(
                 "no learner subscribed to {} and served {} within {timeout:?}",
@@ -284,6 +288,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
     loop {
         tokio::select! {
             () = stop.wait() => break,
+            e = &mut dds_stopped => return Err(e),
             _ = watch.tick() => {
                 let matched = outcomes.matched_subscriptions(&node);
                 if let Some(since) = readers.update(&matched, std::time::Instant::now()) {
@@ -381,6 +386,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
     drop(outcomes);
     drop(errors);
     tokio::time::sleep(Duration::from_millis(100)).await;
+    drop(dds_stopped);
     drop(node);
     drop(context);
     Ok(curve)
