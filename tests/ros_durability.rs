@@ -191,13 +191,15 @@ impl Learner {
     /// Waits up to `timeout` for the node to exit by itself.
     fn exit_code(&mut self, timeout: Duration) -> Option<i32> {
         let start = Instant::now();
-        while start.elapsed() < timeout {
+        loop {
             if let Ok(Some(st)) = self.child.try_wait() {
                 return Some(st.code().unwrap_or(-1));
             }
+            if start.elapsed() >= timeout {
+                return None;
+            }
             std::thread::sleep(Duration::from_millis(20));
         }
-        None
     }
 
     fn interrupt(&mut self) -> Option<i32> {
@@ -873,15 +875,12 @@ fn ptrace_hold(pid: u32, hold: Duration) {
     .expect("ptrace thread");
 }
 
-/// A paused node comes back: after SIGSTOP/SIGCONT and a ptrace attach
-/// shorter than its stall limit (6 s) it answers calls and learns new
-/// outcomes again; after a longer stop (its peers dropped it) it says so and
-/// exits with code 1, and a restarted node carries on. Every outcome sent
-/// through the short pauses, during them too, is learned before the long
-/// stop. After the long stop and the restart the test asks only that the
-/// new node answers and learns: outcomes sent while no node was up are
-/// learned only as far as the publisher's re-sent history covers them, and
-/// one run of 2026-12-19 missed 2,660 of 45,470 there (docs/DURABILITY.md).
+/// A paused node comes back: after SIGSTOP/SIGCONT and a ptrace attach it
+/// answers calls and learns new outcomes again, the same process, and every
+/// outcome sent meanwhile is learned once the publisher re-sends it. The
+/// 15 s stop outlasts the node's 10 s lease at its peers, so they drop it
+/// and must match it again when it comes back; the test asks that every
+/// outcome sent is acknowledged after each stop, those sent during it too.
 #[test]
 fn a_paused_or_traced_node_answers_and_learns_again() {
     if !isolated("a_paused_or_traced_node_answers_and_learns_again") {
@@ -895,7 +894,7 @@ fn a_paused_or_traced_node_answers_and_learns_again() {
         let mut t = TestNode::new(91);
         spawn_caller(t.client(), Rc::clone(&seen));
         let mut learner = Learner::start_fast(91, &state, tmp.path().join("pause.log"));
-        let mut pid = learner.child.id();
+        let pid = learner.child.id();
         until(
             "a first acknowledged outcome",
             Duration::from_secs(30),
@@ -904,18 +903,15 @@ fn a_paused_or_traced_node_answers_and_learns_again() {
         )
         .await;
         let kill = |sig: &str, pid: u32| sh(&format!("kill -{sig} {pid}"));
-        let pauses: [(&str, Duration); 4] = [
+        let pauses: [(&str, Duration); 5] = [
             ("SIGSTOP", Duration::from_secs(1)),
             ("ptrace", Duration::from_secs(1)),
             ("SIGSTOP", Duration::from_secs(3)),
             ("SIGSTOP", Duration::from_secs(15)),
+            ("ptrace", Duration::from_secs(15)),
         ];
+        let mut long_stops = 0;
         for (how, hold) in pauses {
-            if hold > Duration::from_secs(6) {
-                every_sent_outcome_learned(&seen, Duration::from_secs(90), || learner.log()).await;
-                eprintln!("every one of {} sent outcomes learned", seen.sent.get());
-                seen.pause.set(false);
-            }
             if how == "ptrace" {
                 ptrace_hold(pid, hold);
             } else {
@@ -924,15 +920,6 @@ fn a_paused_or_traced_node_answers_and_learns_again() {
                 kill("CONT", pid);
             }
             let resumed = Instant::now();
-            if hold > Duration::from_secs(6) {
-                let code = learner.exit_code(Duration::from_secs(30));
-                let log = learner.log();
-                assert_eq!(code, Some(1), "after {how} for {hold:?}:\n{log}");
-                assert!(log.contains("stood still"), "no reason given:\n{log}");
-                eprintln!("{how} for {hold:?}: the node stopped with code 1, as a long stop requires");
-                learner = Learner::start_fast(91, &state, tmp.path().join("pause2.log"));
-                pid = learner.child.id();
-            }
             let acked = seen.acked.get();
             until(
                 &format!("an answer after {how} for {hold:?}"),
@@ -941,6 +928,7 @@ fn a_paused_or_traced_node_answers_and_learns_again() {
                 || seen.answer_at.get().is_some_and(|t| t > resumed),
             )
             .await;
+            let answering = resumed.elapsed();
             until(
                 &format!("new outcomes learned after {how} for {hold:?}"),
                 Duration::from_secs(60),
@@ -955,18 +943,29 @@ fn a_paused_or_traced_node_answers_and_learns_again() {
                 || seen.acked.get() > acked,
             )
             .await;
+            let sent = seen.sent.get();
+            every_sent_outcome_learned(&seen, Duration::from_secs(90), || learner.log()).await;
+            seen.pause.set(false);
             assert_eq!(learner.exit_code(Duration::ZERO), None, "{}", learner.log());
+            if hold > Duration::from_secs(10) {
+                // The node saw the stop (its liveness watch did) and carried on.
+                let log = learner.log();
+                assert!(
+                    log.matches("may have dropped it").count() > long_stops,
+                    "the stop went unnoticed:\n{log}"
+                );
+                long_stops += 1;
+            }
             eprintln!(
-                "{how} for {hold:?}: answering again after {:?}; {} of {} sent acknowledged",
-                resumed.elapsed(),
-                seen.acked.get(),
-                seen.sent.get()
+                "{how} for {hold:?}: answering again after {answering:?}; every one of {sent} sent \
+                 outcomes acknowledged after {:?}",
+                resumed.elapsed()
             );
         }
         seen.pause.set(true);
         let (ok, all) = seen.calls.get();
         eprintln!(
-            "pauses: {} of {} outcomes sent learned so far (not waited for after the long stop); {ok} of {all} calls answered",
+            "pauses: {} of {} outcomes sent learned; {ok} of {all} calls answered",
             seen.acked.get(),
             seen.sent.get()
         );
