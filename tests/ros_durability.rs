@@ -27,7 +27,6 @@ use darling_grasp::ros::feasibility::state::FeasibilityState;
 use darling_grasp::ros::msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
 use darling_grasp::ros::qos;
 use darling_grasp::ros::resend::{ResendHistory, publish_patiently, watch_new_readers};
-use darling_grasp::ros::std_msgs::DiagnosticArray;
 use futures::StreamExt;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
@@ -300,18 +299,7 @@ impl TestNode {
 
     /// Follows /diagnostics: the acknowledged count and when the node last spoke.
     fn follow_diagnostics(&mut self, seen: Rc<Seen>) {
-        let t = self
-            .node
-            .create_topic(
-                &Name::parse("/diagnostics").expect("topic"),
-                DiagnosticArray::type_name(),
-                &qos::status(),
-            )
-            .expect("topic");
-        let sub = self
-            .node
-            .create_subscription::<DiagnosticArray>(&t, Some(qos::status()))
-            .expect("subscription");
+        let sub = common::diagnostics_subscription(&mut self.node);
         tokio::task::spawn_local(async move {
             let mut stream = Box::pin(sub.async_stream());
             while let Some(r) = stream.next().await {

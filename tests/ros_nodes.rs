@@ -502,19 +502,7 @@ fn bad_requests_get_statuses_and_bad_outcomes_are_survived() {
 /// each node in `fqns`, read from `/diagnostics` (absolute: one aggregator for
 /// every cell).
 async fn learner_counters(t: &mut TestNode, fqns: &[&str]) -> Vec<(u64, u64)> {
-    use darling_grasp::ros::std_msgs::DiagnosticArray;
-    let topic = t
-        .node
-        .create_topic(
-            &Name::parse("/diagnostics").expect("topic"),
-            DiagnosticArray::type_name(),
-            &qos::status(),
-        )
-        .expect("topic");
-    let sub = t
-        .node
-        .create_subscription::<DiagnosticArray>(&topic, Some(qos::status()))
-        .expect("subscription");
+    let sub = common::diagnostics_subscription(&mut t.node);
     let mut found: Vec<Option<(u64, u64)>> = vec![None; fqns.len()];
     let start = Instant::now();
     while found.iter().any(Option::is_none) {
@@ -669,24 +657,13 @@ fn a_jammed_source_is_named_on_diagnostics_once_and_cleared() {
     if !run_in_private_netns("a_jammed_source_is_named_on_diagnostics_once_and_cleared") {
         return;
     }
-    use darling_grasp::ros::std_msgs::{DiagnosticArray, DiagnosticStatus};
+    use darling_grasp::ros::std_msgs::DiagnosticStatus;
     let domain = 96;
     let learner = Proc::spawn(LEARNER, "feasibility_node", domain, &[]);
     let fleet = ["gripper_0", "gripper_1", "gripper_2", "gripper_3"];
     run_local(async {
         let mut t = TestNode::new(domain);
-        let topic = t
-            .node
-            .create_topic(
-                &Name::parse("/diagnostics").expect("topic"),
-                DiagnosticArray::type_name(),
-                &qos::status(),
-            )
-            .expect("topic");
-        let sub = t
-            .node
-            .create_subscription::<DiagnosticArray>(&topic, Some(qos::status()))
-            .expect("subscription");
+        let sub = common::diagnostics_subscription(&mut t.node);
         let p = t.publisher("/grasp_outcomes").await;
         let client = t.client("/grasp_feasibility").await;
         let start = Instant::now();

@@ -5,7 +5,11 @@ pub mod netns;
 
 use std::net::{IpAddr, Ipv4Addr};
 
-use ros2_client::{Context, Node, NodeName, NodeOptions, dds::rustdds::DomainParticipantBuilder};
+use darling_grasp::ros::qos;
+use darling_grasp::ros::std_msgs::DiagnosticArray;
+use ros2_client::{
+    Context, Name, Node, NodeName, NodeOptions, Subscription, dds::rustdds::DomainParticipantBuilder,
+};
 
 /// A ros2-client node named `/name` on `domain`, loopback only, with its
 /// spinner running on the current `LocalSet` (the node is in the graph only
@@ -29,4 +33,18 @@ pub fn spinning_node(domain: u16, name: &str) -> (Node, Context) {
         let _ = spinner.spin().await;
     });
     (node, context)
+}
+
+/// A subscription of `node` to `/diagnostics` (absolute: one aggregator for
+/// every cell) with the nodes' status QoS.
+pub fn diagnostics_subscription(node: &mut Node) -> Subscription<DiagnosticArray> {
+    let topic = node
+        .create_topic(
+            &Name::parse("/diagnostics").expect("topic"),
+            DiagnosticArray::type_name(),
+            &qos::status(),
+        )
+        .expect("topic");
+    node.create_subscription::<DiagnosticArray>(&topic, Some(qos::status()))
+        .expect("subscription")
 }
