@@ -82,9 +82,8 @@ fn score(
     csv: &mut impl Write,
 ) -> Result<(f64, f64), Box<dyn Error>> {
     let params = base.clone().variant(Variant::Improved).rules(rules).check()?;
-    let value = ImprovedRules::spec(rule).map_or(String::new(), |s| {
-        rules.get(s.name).map_or(String::new(), |v| v.to_string())
-    });
+    // "default" names no rule: its row has no value.
+    let value = rules.get(rule).map_or(String::new(), |v| v.to_string());
     let (mut preq, mut e10) = (0.0, 0.0);
     for s in tuning {
         let r = protocol::run(s, params.clone(), true)?;
