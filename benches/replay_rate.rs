@@ -51,6 +51,24 @@ first 50000 trials, learning only (751 and 751 exemplars stored at the end):
 ```
 */
 
+/*
+## 2026-12-22, same machine (load average 3.5-8), baseline 60e892d
+
+```
+darling replay --variant paper      791242 obs/s wall (1.264 s),    909091 obs/s CPU (1.10 s)
+  baseline                          394455 obs/s wall (2.535 s),    483092 obs/s CPU (2.07 s)
+  ours / baseline: 1.88x per CPU second, 2.01x per wall second (same answers)
+darling replay --variant improved    520198 obs/s wall (1.922 s),    671141 obs/s CPU (1.49 s)
+  baseline                          121688 obs/s wall (8.218 s),    160772 obs/s CPU (6.22 s)
+  ours / baseline: 4.17x per CPU second, 4.27x per wall second (same answers)
+  read_stream alone                2083255 obs/s wall (0.480 s),   2857143 obs/s CPU (0.35 s)
+first 50000 trials, learning only (751 and 751 exemplars stored at the end):
+  ours (Learner)                   1024783 obs/s wall (0.049 s),   1000000 obs/s CPU (0.05 s)
+  naive store + naive tree           20279 obs/s wall (2.466 s),     26738 obs/s CPU (1.87 s)
+  ours / naive: 50.5x per wall second, 37.4x per CPU second
+```
+*/
+
 use std::error::Error;
 use std::fs::File;
 use std::io::{BufRead, BufReader, BufWriter, Write};

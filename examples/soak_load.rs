@@ -14,6 +14,13 @@
 //! soak_load probe   --rate R --out-calls FILE --out-diag FILE
 //! ```
 //!
+//! A publisher's writer is reliable keep-all (the node's outcome QoS), so
+//! its send window holds 8,192 samples the node has not acknowledged; the
+//! node acknowledges only what it took, so when it falls behind a write
+//! waits, as long as it takes (push-back), and the publisher falls behind
+//! its schedule instead of dropping anything (`window_full_waits` in its
+//! summary counts the writes that found the window full).
+//!
 //! Both run until SIGINT/SIGTERM after their work (a publisher must stay
 //! alive until the node has every sample: a reliable writer that exits
 //! takes its unacknowledged samples with it).
@@ -30,13 +37,12 @@ use clap::{Parser, Subcommand};
 use darling_grasp::gripper::selection_map_specs;
 use darling_grasp::ros::msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
 use darling_grasp::ros::qos;
-use darling_grasp::ros::resend::publish_patiently;
 use darling_grasp::ros::std_msgs::{DiagnosticArray, Time};
 use futures::StreamExt;
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 use ros2_client::{
-    Client, Context, Name, Node, NodeName, NodeOptions, ServiceMapping,
+    Client, Context, Name, Node, NodeName, NodeOptions, Publisher, ServiceMapping, WriteError,
     dds::rustdds::DomainParticipantBuilder,
 };
 
@@ -146,6 +152,24 @@ fn outcome(rng: &mut ChaCha8Rng, source: &str, id: u64) -> GraspOutcome {
     }
 }
 
+/// Publishes `message`, waiting as long as the reliable send window stays
+/// full (the node acknowledges only what it took: push-back). Returns how
+/// many times the write found the window full.
+async fn publish_waiting(publisher: &Publisher<GraspOutcome>, message: GraspOutcome) -> Result<u64, String> {
+    let mut message = message;
+    let mut waits = 0;
+    loop {
+        match publisher.async_publish(message).await {
+            Ok(()) => return Ok(waits),
+            Err(WriteError::WouldBlock { data }) => {
+                message = data;
+                waits += 1;
+            }
+            Err(e) => return Err(format!("{e:?}")),
+        }
+    }
+}
+
 async fn shutdown() {
     let mut term = tokio::signal::unix::signal(tokio::signal::unix::SignalKind::terminate()).ok();
     tokio::select! {
@@ -184,7 +208,7 @@ async fn publish(
 
     let total = (rate * seconds).round() as u64;
     let mut rng = ChaCha8Rng::seed_from_u64(seed);
-    let (mut sent, mut failed, mut max_behind) = (0u64, 0u64, 0u64);
+    let (mut sent, mut failed, mut max_behind, mut waits) = (0u64, 0u64, 0u64, 0u64);
     let started_us = unix_us();
     let start = Instant::now();
     // A 1 ms tick that publishes whatever is due: the schedule is a
@@ -199,8 +223,11 @@ async fn publish(
         max_behind = max_behind.max(due.saturating_sub(attempted));
         while attempted < due {
             attempted += 1;
-            match publish_patiently(&publisher, outcome(&mut rng, &source, attempted)).await {
-                Ok(()) => sent += 1,
+            match publish_waiting(&publisher, outcome(&mut rng, &source, attempted)).await {
+                Ok(w) => {
+                    sent += 1;
+                    waits += w;
+                }
                 Err(e) => {
                     failed += 1;
                     if failed <= 10 {
@@ -221,6 +248,7 @@ async fn publish(
     writeln!(f, "seconds={elapsed:.3}")?;
     writeln!(f, "achieved_rate={:.1}", sent as f64 / elapsed)?;
     writeln!(f, "max_behind={max_behind}")?;
+    writeln!(f, "window_full_waits={waits}")?;
     writeln!(f, "start_us={started_us}")?;
     writeln!(f, "end_us={ended_us}")?;
     f.flush()?;

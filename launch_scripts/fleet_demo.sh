@@ -7,10 +7,14 @@
 # Ends when every gripper has done its max_trials, with each one's summary
 # and the learner's fleet log lines (departures raised and cleared).
 #
-# Usage: launch_scripts/fleet_demo.sh [OUT_DIR] [N]
-#   OUT_DIR defaults to out/fleet_demo, N to 4. Each gripper's error curve
-#   goes to OUT_DIR/gripper_<i>.
-# Environment: ROS_DOMAIN_ID (default 43); DARLING_DEMO_PROFILE release
+# Usage: launch_scripts/fleet_demo.sh [OUT_DIR] [N] [-p NAME:=VALUE ...]
+#   OUT_DIR defaults to out/fleet_demo, N to 4 (1: a lone gripper, the
+#   baseline a fleet is measured against). Each gripper's error curve goes to
+#   OUT_DIR/gripper_<i>. Parameters after N go to every gripper, after its
+#   own (e.g. -p jam_after_trials:=0 -p p_flip:=0.05 for a healthy, noisy
+#   fleet); scripts/fleet_bench.sh measures the fleet this way.
+# Environment: ROS_DOMAIN_ID (default 43); DARLING_FLEET_SEED (default 1:
+# gripper i gets seed DARLING_FLEET_SEED + i); DARLING_DEMO_PROFILE release
 # (default) or debug. As root the nodes run in a private network namespace
 # (loopback only); otherwise ROS_AUTOMATIC_DISCOVERY_RANGE=LOCALHOST keeps
 # discovery on this host.
@@ -18,10 +22,16 @@ set -euo pipefail
 repo="$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)"
 out="$(realpath -m "${1:-$repo/out/fleet_demo}")"
 count="${2:-4}"
+seed="${DARLING_FLEET_SEED:-1}"
+extra=("${@:3}")
 params="$repo/config/demo.yaml"
 profile="${DARLING_DEMO_PROFILE:-release}"
-if ! [[ "$count" =~ ^[0-9]+$ ]] || (( count < 2 || count > 64 )); then
-  echo "fleet_demo: N must be a whole number from 2 to 64, got '$count'" >&2
+if ! [[ "$seed" =~ ^[0-9]+$ ]]; then
+  echo "fleet_demo: DARLING_FLEET_SEED must be a whole number, got '$seed'" >&2
+  exit 2
+fi
+if ! [[ "$count" =~ ^[0-9]+$ ]] || (( count < 1 || count > 64 )); then
+  echo "fleet_demo: N must be a whole number from 1 to 64, got '$count'" >&2
   exit 2
 fi
 build() {
@@ -35,7 +45,7 @@ if [[ -z "${DARLING_DEMO_IN_NETNS:-}" && "$(id -u)" == 0 ]] && command -v unshar
   build
   export DARLING_DEMO_IN_NETNS=1 DARLING_DEMO_BUILT=1
   exec unshare -n bash -c 'ip link set lo up && ip link set lo multicast on && exec "$0" "$@"' \
-    "${BASH_SOURCE[0]}" "$out" "$count"
+    "${BASH_SOURCE[0]}" "$out" "$count" "${extra[@]}"
 fi
 [[ -n "${DARLING_DEMO_BUILT:-}" ]] || build
 
@@ -57,15 +67,15 @@ stop() {
 trap 'echo "fleet_demo: interrupted" >&2; stop; exit 130' INT TERM
 
 last=$((count - 1))
-echo "fleet_demo: feasibility_node and $count grippers (gripper_$last jams) on ROS_DOMAIN_ID=$ROS_DOMAIN_ID; logs in $out" >&2
+echo "fleet_demo: feasibility_node and $count grippers on ROS_DOMAIN_ID=$ROS_DOMAIN_ID; logs in $out" >&2
 for i in $(seq 0 "$last"); do
   mkdir -p "$out/gripper_$i"
-  own=(-p "source:=gripper_$i" -p "seed:=$((1 + i))" -p "plot_dir:=$out/gripper_$i"
+  own=(-p "source:=gripper_$i" -p "seed:=$((seed + i))" -p "plot_dir:=$out/gripper_$i"
        -p outcome_topic:=/cell_1/grasp_outcomes -p feasibility_service:=/cell_1/grasp_feasibility
        # N grippers discover the learner at once: as in the launch file.
        -p startup_timeout_s:=120.0)
   [[ $i -ne $last ]] && own+=(-p jam_after_trials:=0)
-  "$bin/gripper_sim_node" --ros-args -r "__ns:=/cell_1/gripper_$i" --params-file "$params" "${own[@]}" \
+  "$bin/gripper_sim_node" --ros-args -r "__ns:=/cell_1/gripper_$i" --params-file "$params" "${own[@]}" "${extra[@]}" \
     >"$out/gripper_$i/summary.txt" 2>"$out/gripper_$i/gripper_sim.log" &
   grippers+=($!)
 done

@@ -690,3 +690,21 @@ fn standard_normal(rng: &mut ChaCha8Rng) -> f64 {
     let u2 = rng.random::<f64>();
     (-2.0 * u1.ln()).sqrt() * (std::f64::consts::TAU * u2).cos()
 }
+
+/// One trial of a fleet source on the z_up/z map, a deterministic function of
+/// `source` and `id`: success iff a_x < 38 mm, but a jammed gripper fails
+/// below 25 mm too. The fleet tests of the node and of its state share it.
+#[cfg(feature = "ros")]
+pub fn fleet_outcome(source: &str, id: u64, jammed: bool) -> crate::ros::msgs::GraspOutcome {
+    let a_x = 0.005 + 0.07 * ((id * 7919 + source.len() as u64 * 31) % 1000) as f64 / 1000.0;
+    let a_y = a_x + (0.078 - a_x) * ((id * 104_729) % 1000) as f64 / 1000.0;
+    crate::ros::msgs::GraspOutcome {
+        source: source.into(),
+        trial_id: id,
+        orientation: "z_up".into(),
+        approach: "z".into(),
+        object_extents: vec![a_x, a_y, 0.078],
+        success: a_x < 0.038 && !(jammed && a_x < 0.025),
+        ..Default::default()
+    }
+}

@@ -273,6 +273,22 @@ impl TestNode {
         self.publisher_with(qos::outcome_publisher())
     }
 
+    /// An outcome publisher with `profile`, once the learner's reader matched
+    /// it; the node is kept alive with it.
+    async fn matched_publisher(
+        mut self,
+        profile: ros2_client::QosProfile,
+    ) -> (Publisher<GraspOutcome>, TestNode) {
+        let publisher = self.publisher_with(profile);
+        tokio::time::timeout(
+            Duration::from_secs(30),
+            publisher.wait_for_subscription(&self.node),
+        )
+        .await
+        .expect("the node's outcome reader");
+        (publisher, self)
+    }
+
     fn publisher_with(&mut self, profile: ros2_client::QosProfile) -> Publisher<GraspOutcome> {
         let t = self
             .node
@@ -429,6 +445,34 @@ async fn every_sent_outcome_learned(seen: &Seen, timeout: Duration, log: impl Fn
         || seen.acked.get() == seen.sent.get(),
     )
     .await;
+}
+
+/// Waits for the publisher tasks to finish (their publishers stay alive until
+/// the check is done) and until the node acknowledged every outcome counted in
+/// `seen.sent`, stops it (exit 0) and checks that its restore equals a replay,
+/// that each sent outcome was journaled once and that it logged no loss;
+/// returns the outcomes journaled and the node's log.
+async fn stop_with_nothing_lost(
+    publishers: Vec<tokio::task::JoinHandle<Publisher<GraspOutcome>>>,
+    learner: &mut Learner,
+    seen: &Seen,
+    state: &Path,
+) -> (u64, String) {
+    let mut alive = Vec::new();
+    for p in publishers {
+        alive.push(p.await.expect("publisher task"));
+    }
+    every_sent_outcome_learned(seen, Duration::from_secs(120), || learner.log()).await;
+    assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
+    let (_, outcomes, _) = check_restores_exactly(state);
+    assert_eq!(outcomes, seen.sent.get(), "sent = journaled");
+    let log = learner.log();
+    assert!(
+        !log.contains("never arrived") && !log.contains("overloaded"),
+        "{log}"
+    );
+    drop(alive);
+    (outcomes, log)
 }
 
 async fn until(what: &str, timeout: Duration, log: impl Fn() -> String, mut cond: impl FnMut() -> bool) {
@@ -689,17 +733,13 @@ fn two_publishers_flat_out_lose_nothing() {
         let mut diag = TestNode::new(93);
         diag.follow_diagnostics(Rc::clone(&seen));
         let mut learner = Learner::start_fast(93, &state, tmp.path().join("flat_out.log"));
-        let sent = Rc::new(Cell::new(0u64));
         let mut nodes = Vec::new();
         let mut tasks = Vec::new();
         for (k, source) in ["fast_a", "fast_b"].into_iter().enumerate() {
-            let mut t = TestNode::new(93);
-            let publisher = t.publisher();
-            let node = Rc::new(t.node);
-            tokio::time::timeout(Duration::from_secs(30), publisher.wait_for_subscription(&node))
-                .await
-                .expect("the node's outcome reader");
-            let sent = Rc::clone(&sent);
+            let (publisher, t) = TestNode::new(93)
+                .matched_publisher(qos::outcome_publisher())
+                .await;
+            let seen = Rc::clone(&seen);
             tasks.push(tokio::task::spawn_local(async move {
                 let mut rng = ChaCha8Rng::seed_from_u64(k as u64);
                 let start = Instant::now();
@@ -711,44 +751,99 @@ fn two_publishers_flat_out_lose_nothing() {
                             .await
                             .expect("publish");
                     }
-                    sent.set(sent.get() + 200);
+                    seen.sent.set(seen.sent.get() + 200);
                     tokio::task::yield_now().await;
                 }
                 publisher
             }));
-            nodes.push((node, t._context));
+            nodes.push(t);
         }
-        let mut publishers = Vec::new();
-        for t in tasks {
-            publishers.push(t.await.expect("publisher task"));
-        }
-        until(
-            "every sent outcome acknowledged",
-            Duration::from_secs(120),
-            || {
-                format!(
-                    "{} acknowledged of {} sent\n{}",
-                    seen.acked.get(),
-                    sent.get(),
-                    learner.log()
-                )
-            },
-            || seen.acked.get() >= sent.get(),
-        )
-        .await;
-        assert_eq!(learner.interrupt(), Some(0), "{}", learner.log());
-        let (_, outcomes, _) = check_restores_exactly(&state);
+        let (outcomes, _) = stop_with_nothing_lost(tasks, &mut learner, &seen, &state).await;
         eprintln!(
             "flat out: {} sent by two publishers in 5 s, {outcomes} journaled",
-            sent.get()
+            seen.sent.get()
         );
-        assert_eq!(outcomes, sent.get(), "sent = journaled");
-        let log = learner.log();
+    });
+}
+
+/// Publishers faster than the node can learn are pushed back, and nothing
+/// is lost: the node may hold only `max_unlearned` = 2,000 outcomes not yet
+/// learned and commits every 0.5 s, so it takes at most about 4,000 a second,
+/// while two keep-all publishers offer as many as they can write (about
+/// 15,000 a second together here when nothing holds them) for 5 s. The node
+/// stops taking while its queue is full, its keep-all reader acknowledges
+/// only what it took, so the publishers' send windows fill and their writes
+/// wait; every outcome written is journaled, once, and none is refused or
+/// missing.
+#[test]
+fn publishers_faster_than_learning_are_pushed_back_and_lose_nothing() {
+    if !isolated("publishers_faster_than_learning_are_pushed_back_and_lose_nothing") {
+        return;
+    }
+    let tmp = tempfile::tempdir().unwrap();
+    let state = tmp.path().join("state");
+    run_local(async {
+        let seen = Rc::new(Seen::default());
+        let mut diag = TestNode::new(94);
+        diag.follow_diagnostics(Rc::clone(&seen));
+        let mut learner = Learner::start_bin(
+            &release_learner(),
+            94,
+            &state,
+            tmp.path().join("push_back.log"),
+            &["-p", "max_unlearned:=2000", "-p", "commit_interval:=0.5"],
+        );
+        let waits = Rc::new(Cell::new(0u64));
+        let mut nodes = Vec::new();
+        let mut tasks = Vec::new();
+        for (k, source) in ["held_a", "held_b"].into_iter().enumerate() {
+            // A full send window fails the write at once, so the test sees
+            // each time a publisher is held back.
+            let (publisher, t) = TestNode::new(94)
+                .matched_publisher(qos::outcomes().reliability_reliable(ros2_client::qos::WhenFull::Fail))
+                .await;
+            let seen = Rc::clone(&seen);
+            let waits = Rc::clone(&waits);
+            tasks.push(tokio::task::spawn_local(async move {
+                let mut rng = ChaCha8Rng::seed_from_u64(10 + k as u64);
+                let start = Instant::now();
+                let mut id = 0;
+                while start.elapsed() < Duration::from_secs(5) {
+                    id += 1;
+                    let mut o = outcome(&mut rng, source, id);
+                    loop {
+                        match publisher.async_publish(o).await {
+                            Ok(()) => break,
+                            Err(ros2_client::WriteError::WouldBlock { data }) => {
+                                waits.set(waits.get() + 1);
+                                o = data;
+                                tokio::time::sleep(Duration::from_millis(1)).await;
+                            }
+                            Err(e) => panic!("publish: {e:?}"),
+                        }
+                    }
+                    seen.sent.set(seen.sent.get() + 1);
+                    if id % 200 == 0 {
+                        tokio::task::yield_now().await;
+                    }
+                }
+                publisher
+            }));
+            nodes.push(t);
+        }
+        let (outcomes, log) = stop_with_nothing_lost(tasks, &mut learner, &seen, &state).await;
+        eprintln!(
+            "pushed back: {} sent by two publishers in 5 s, {} writes found the window full, \
+             {outcomes} journaled; push-backs logged (the first ten, then every 1,000th): {}",
+            seen.sent.get(),
+            waits.get(),
+            log.matches("taking no more").count()
+        );
+        assert!(waits.get() > 0, "the publishers were never held back");
         assert!(
-            !log.contains("never arrived") && !log.contains("overloaded"),
-            "{log}"
+            log.contains("taking no more"),
+            "the node never stopped taking\n{log}"
         );
-        drop(publishers);
     });
 }
 

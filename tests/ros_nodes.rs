@@ -14,6 +14,7 @@ use std::time::{Duration, Instant};
 
 use darling_grasp::ros::msgs::{GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
 use darling_grasp::ros::qos;
+use darling_grasp::test_utils::fleet_outcome;
 use ros2_client::{Client, Context, Name, Node, Publisher, ServiceMapping};
 
 mod common;
@@ -608,22 +609,6 @@ fn two_cells_in_one_domain_run_side_by_side() {
     });
     for l in learners {
         l.stop();
-    }
-}
-
-/// One trial of a fleet source on z_up/z: success iff a_x < 38 mm, but a
-/// jammed gripper fails below 25 mm too (as the state's unit tests).
-fn fleet_outcome(source: &str, id: u64, jammed: bool) -> GraspOutcome {
-    let a_x = 0.005 + 0.07 * ((id * 7919 + source.len() as u64 * 31) % 1000) as f64 / 1000.0;
-    let a_y = a_x + (0.078 - a_x) * ((id * 104_729) % 1000) as f64 / 1000.0;
-    GraspOutcome {
-        source: source.into(),
-        trial_id: id,
-        orientation: "z_up".into(),
-        approach: "z".into(),
-        object_extents: vec![a_x, a_y, 0.078],
-        success: a_x < 0.038 && !(jammed && a_x < 0.025),
-        ..GraspOutcome::default()
     }
 }
 

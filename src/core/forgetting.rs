@@ -20,11 +20,13 @@ pub mod recently_reached;
 use recently_reached::RecentlyReached;
 
 mod parts;
+mod snapshot;
 
 pub use parts::StoreParts;
+pub(crate) use snapshot::StoreSnapshot;
 
 use super::error::CoreError;
-use super::exemplar::{Exemplar, TrainingSet, check_point};
+use super::exemplar::{Exemplar, check_point};
 use super::neighbours::{Neighbour, NeighbourIndex, Points};
 use super::params::{ImprovedRules, LearnerValidParams, Variant};
 
@@ -447,28 +449,6 @@ impl ExemplarStore {
         (0..self.alive.len())
             .filter(|&s| self.alive[s])
             .map(|s| self.exemplar(s))
-    }
-
-    /// Locations and outcomes of the stored exemplars, for building a tree.
-    ///
-    /// During a change episode of the improved variant's alarm
-    /// ([`prequential_alarm::Episode`]) the set also carries the exemplars
-    /// stored since it began ([`TrainingSet::since_change`]), when older
-    /// ones remain beside them.
-    pub fn training_set(&self) -> TrainingSet {
-        let mut set = TrainingSet::with_capacity(self.dims, self.len());
-        let start = self.alarm.episode().map(|episode| episode.start);
-        let mut since = TrainingSet::new(self.dims);
-        for e in self.iter() {
-            set.push_unchecked(e.location, e.success);
-            if start.is_some_and(|start| e.id >= start) {
-                since.push_unchecked(e.location, e.success);
-            }
-        }
-        if start.is_some() && since.len() < set.len() {
-            set.set_since_change(since);
-        }
-        set
     }
 }
 

@@ -3,14 +3,18 @@
 //! The schedule is the paper's (§4): every observation is forgotten around
 //! and inserted at once; the tree is rebuilt every `rebuild_every`
 //! observations, and the paper variant's predictions use the last tree
-//! built. The improved variant answers from the live store instead
+//! built. Which store a tree is built from is fixed by that schedule, but it
+//! is built only when first read (module `lazy`). The improved variant answers from the live store instead
 //! ([`live`]); its tree only shows the regions (plots, inspection). An adapter that
 //! must not block (the ROS node) takes [`Learner::take_training_set`],
 //! builds the tree elsewhere, and hands it back with [`Learner::install_tree`]
 //! while the old tree keeps answering.
 
+mod lazy;
 pub mod live;
 mod parts;
+
+use lazy::LazyTree;
 
 use super::darling::{DarlingTree, Prediction};
 use super::error::CoreError;
@@ -34,7 +38,7 @@ pub struct Observed {
 pub struct Learner {
     params: LearnerValidParams,
     store: ExemplarStore,
-    tree: Option<DarlingTree>,
+    tree: LazyTree,
     since_snapshot: usize,
     observations: u64,
 }
@@ -48,7 +52,7 @@ impl Learner {
         Ok(Self {
             params,
             store: ExemplarStore::new(dims),
-            tree: None,
+            tree: LazyTree::default(),
             since_snapshot: 0,
             observations: 0,
         })
@@ -82,16 +86,19 @@ impl Learner {
         })
     }
 
-    /// [`observe`](Self::observe), then rebuilds in place when one is due.
+    /// [`observe`](Self::observe), then, when a rebuild is due, takes the
+    /// snapshot the next tree is built from; the tree is built when first
+    /// read ([`Learner::tree`], the paper variant's predictions).
     pub fn observe_and_rebuild(&mut self, location: &[f64], success: bool) -> Result<Observed, CoreError> {
         let observed = self.observe(location, success)?;
         if observed.rebuild_due {
-            self.rebuild();
+            self.since_snapshot = 0;
+            self.tree.defer(self.store.snapshot(), self.params.clone());
         }
         Ok(observed)
     }
 
-    /// Builds a tree over the current store and uses it from now on.
+    /// Builds a tree over the current store now and uses it from now on.
     pub fn rebuild(&mut self) {
         let set = self.take_training_set();
         self.install_tree(DarlingTree::build(&set, &self.params));
@@ -106,7 +113,7 @@ impl Learner {
 
     /// Installs a tree built from an earlier snapshot.
     pub fn install_tree(&mut self, tree: DarlingTree) {
-        self.tree = Some(tree);
+        self.tree.install(tree);
     }
 
     /// The paper variant predicts with the last built tree (nothing is
@@ -118,15 +125,15 @@ impl Learner {
         if self.params.variant() == Variant::Improved {
             return Ok(live::answer(&self.store, &self.params, query));
         }
-        Ok(match &self.tree {
+        Ok(match self.tree.get() {
             Some(tree) => tree.predict_checked(query),
             None => Prediction::NO_TREE,
         })
     }
 
-    /// The last built tree, if any.
+    /// The last tree due, if any (built now if it was not yet).
     pub fn tree(&self) -> Option<&DarlingTree> {
-        self.tree.as_ref()
+        self.tree.get()
     }
 
     /// Number of stored exemplars.

@@ -23,6 +23,9 @@ use std::collections::BinaryHeap;
 const BUCKET_MAX: usize = 12;
 /// Up to this many neighbours the best set is a sorted array; beyond, a heap.
 const SORTED_MAX: usize = 64;
+/// Up to this many (eq. 4's usual m, the answers' k) the sorted array is
+/// on the stack, free of a `Vec`'s length and capacity checks.
+const FIXED_MAX: usize = 16;
 /// Changes tolerated before a balanced rebuild, at least.
 const MIN_REBUILD_CHANGES: usize = 256;
 /// Changes tolerated before a balanced rebuild, per indexed point.
@@ -120,16 +123,16 @@ struct Sorted<'a> {
 }
 
 impl Best for Sorted<'_> {
-    #[inline]
+    #[inline(always)]
     fn bound(&self) -> f64 {
         self.bound
     }
 
-    #[inline]
+    #[inline(always)]
     fn offer(&mut self, candidate: Neighbour) {
         let v = &mut *self.kept;
         if v.len() >= self.m {
-            if candidate >= *v.last().expect("m > 0") {
+            if !nearer(&candidate, v.last().expect("m > 0")) {
                 return;
             }
             v.pop();
@@ -138,13 +141,77 @@ impl Best for Sorted<'_> {
         // near the end.
         v.push(candidate);
         let mut at = v.len() - 1;
-        while at > 0 && v[at - 1] > candidate {
+        while at > 0 && nearer(&candidate, &v[at - 1]) {
             v[at] = v[at - 1];
             at -= 1;
         }
         v[at] = candidate;
         if v.len() >= self.m {
             self.bound = v[v.len() - 1].d2;
+        }
+    }
+}
+
+/// `a < b` in the order of [`Neighbour`]'s `Ord`, with plain float
+/// comparisons: squared distances are sums of squares of finite values, so
+/// never NaN nor −0, and for those `total_cmp` is the ordinary order.
+#[inline(always)]
+fn nearer(a: &Neighbour, b: &Neighbour) -> bool {
+    a.d2 < b.d2 || (a.d2 == b.d2 && a.id < b.id)
+}
+
+/// The m nearest so far in a sorted array of fixed size, m ≤ [`FIXED_MAX`].
+struct Fixed {
+    kept: [Neighbour; FIXED_MAX],
+    len: usize,
+    m: usize,
+    bound: f64,
+}
+
+impl Fixed {
+    fn new(m: usize) -> Self {
+        debug_assert!((1..=FIXED_MAX).contains(&m));
+        let far = Neighbour {
+            d2: f64::INFINITY,
+            id: u64::MAX,
+            slot: NOT_INDEXED,
+        };
+        Self {
+            kept: [far; FIXED_MAX],
+            len: 0,
+            m,
+            bound: f64::INFINITY,
+        }
+    }
+
+    fn kept(&self) -> &[Neighbour] {
+        &self.kept[..self.len]
+    }
+}
+
+impl Best for Fixed {
+    #[inline(always)]
+    fn bound(&self) -> f64 {
+        self.bound
+    }
+
+    #[inline(always)]
+    fn offer(&mut self, candidate: Neighbour) {
+        let mut at = if self.len < self.m {
+            self.len += 1;
+            self.len - 1
+        } else if nearer(&candidate, &self.kept[self.m - 1]) {
+            self.m - 1
+        } else {
+            return;
+        };
+        while at > 0 && nearer(&candidate, &self.kept[at - 1]) {
+            self.kept[at] = self.kept[at - 1];
+            at -= 1;
+        }
+        self.kept[at] = candidate;
+        if self.len == self.m {
+            self.bound = self.kept[self.m - 1].d2;
         }
     }
 }
@@ -344,7 +411,11 @@ impl NeighbourIndex {
         let mut offsets = std::mem::take(&mut self.offsets);
         offsets.clear();
         offsets.resize(query.len(), 0.0);
-        if m <= SORTED_MAX {
+        if m <= FIXED_MAX {
+            let mut best = Fixed::new(m);
+            self.search_dims(query, &mut offsets, &mut best);
+            out.extend_from_slice(best.kept());
+        } else if m <= SORTED_MAX {
             let mut best = Sorted {
                 kept: out,
                 m,
@@ -385,6 +456,12 @@ impl NeighbourIndex {
             return;
         }
         offsets.fill(0.0);
+        if m <= FIXED_MAX {
+            let mut best = Fixed::new(m);
+            self.search_dims(query, offsets, &mut best);
+            out.extend_from_slice(best.kept());
+            return;
+        }
         let mut best = Sorted {
             kept: out,
             m,

@@ -5,38 +5,38 @@ use ros2_client::{
     qos::{Durability, History, WhenFull},
 };
 
-/// Depth of the outcome reader: how many received, not yet taken outcomes
-/// may queue before the oldest is overwritten (counted then as
-/// `outcomes_missed`, [`crate::ros::feasibility::ingest`]).
-///
-/// RustDDS keeps the last `depth` samples of a topic whether the node has
-/// taken them or not, about 530 bytes each with small payloads, so the depth
-/// is also memory held for good once that many outcomes arrived: up to
-/// 26 MiB at 50,000; the node's participant caps it at 8 MiB of payload per
-/// topic as well ([`crate::ros::runtime::MAX_RETAINED_BYTES_PER_TOPIC`]), so
-/// oversized samples cannot multiply it. The node takes outcomes off the
-/// reader before any long work (it only checks and queues them), so this
-/// absorbs what arrives while the loop is descheduled or a publisher
-/// re-sends its history at once: a gripper re-sending 43,000 outcomes to a
-/// restarted node overflowed the former 10,000 by 8,059
-/// (`tests/ros_durability.rs`, the pause test).
-pub const OUTCOME_DEPTH: usize = 50_000;
-
-/// Grasp outcomes: reliable, volatile, keep-last [`OUTCOME_DEPTH`].
+/// Grasp outcomes: reliable, volatile, keep-all.
 ///
 /// Every outcome is evidence the learner cannot get back, so the reader is
-/// reliable (lost datagrams are repaired) and its history is deep enough to
-/// absorb a burst faster than learning (a depth of 1000 lost 7 % of 20,000
-/// outcomes sent by one rclpy publisher in 1 s, docs/ROS.md; see
-/// [`OUTCOME_DEPTH`] for why not deeper). Volatile durability matches the
-/// default rclpy/rclcpp publisher (reliable, volatile, depth 10), which a
-/// transient-local reader would refuse to match. Best-effort publishers do not
-/// match a reliable reader; they are not supported.
+/// reliable (lost datagrams are repaired) and keeps all: RustDDS (patch
+/// 0030) then acknowledges an outcome only once the node took it off the
+/// reader, and never evicts one the node has not taken. A reliable writer
+/// keeps every unacknowledged sample, so when the node falls behind, the
+/// outcomes wait at the publishers, whose send windows fill until a write
+/// waits: the publisher is slowed, nothing is dropped. What the reader holds
+/// is bounded by the publishers' windows and by the participant's 8 MiB of
+/// payload per topic ([`crate::ros::runtime::MAX_RETAINED_BYTES_PER_TOPIC`]):
+/// beyond that the reader refuses new samples, which stay unacknowledged at
+/// their writer and are repaired later. The node takes outcomes before any
+/// long work, into its own bounded queue (`max_unlearned`), and stops taking
+/// while that is full.
+///
+/// The history kind is not part of QoS matching: any reliable publisher
+/// matches. Whether it is pushed back or drops its own unacknowledged samples
+/// is its choice: a keep-last writer may overwrite the oldest samples of its
+/// history that the node has not acknowledged yet (Fast DDS, rclpy and
+/// rclcpp do once `depth` are outstanding; RustDDS does not), a keep-all
+/// writer waits (docs/ROS.md). The holes such a writer leaves are counted as
+/// `outcomes_missed` ([`crate::ros::feasibility::ingest`]). Volatile
+/// durability matches the default rclpy/rclcpp publisher (reliable, volatile,
+/// depth 10), which a transient-local reader would refuse to match.
+/// Best-effort publishers do not match a reliable reader; they are not
+/// supported.
 pub fn outcomes() -> QosProfile {
     QosProfile::publisher_default()
         .reliability_reliable(WhenFull::DEFAULT)
         .durability(Durability::Volatile)
-        .history(History::KeepLast { depth: OUTCOME_DEPTH })
+        .history(History::KeepAll)
 }
 
 /// Depth of an outcome *publisher's* history: 100,000 (50 s at 2,000

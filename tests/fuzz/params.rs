@@ -51,6 +51,7 @@ const NAMES: &[&str] = &[
     "map_image_size_m",
     "map_image_pixels",
     "max_sources",
+    "max_unlearned",
     "rate_hz",
     "p_flip",
     "jam_after_trials",

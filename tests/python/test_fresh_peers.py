@@ -9,6 +9,7 @@ of the same service, the node's part on the wire, slow acknowledgements) is
 measured by scripts/first_call_bench.sh on the optimised build.
 """
 
+import json
 import pathlib
 import signal
 import statistics
@@ -194,3 +195,26 @@ def test_reliable_publishers_are_acknowledged(learner, ros_env):
     assert len(times) == 5 * 4
     assert len(node_part) >= len(times), f"{len(node_part)} of {len(times)} acknowledgements seen on the wire"
     assert max(node_part) < PROMPT, f"the node acknowledged a sample after {max(node_part):.3f} s"
+
+
+FRESH_GRAPHS = 8
+GRAPH_WAIT = 20.0  # seconds a round waits for the full graph (complete rounds take 1-3 s)
+
+
+def test_fresh_rclpy_participants_discover_every_endpoint_of_new_nodes(ros_env, tmp_path):
+    """A fresh rclpy participant and both nodes started right after it, eight
+    times: every round, rclpy must discover all 51 endpoints of the two nodes,
+    each attributed to its node. Before RustDDS stamped its discovery samples
+    (patch 0040), rclpy missed part of one node's endpoints, or the node
+    itself, for good in 8 of 20 standalone runs of test_type_hashes.py: Fast
+    DDS filed a repaired discovery sample behind the other node's pending ones
+    and never handed it to its discovery (docs/ROS.md)."""
+    rounds = []
+    for index in range(FRESH_GRAPHS):
+        out = subprocess.run([sys.executable, str(HERE / "fresh_graph.py"), str(GRAPH_WAIT), str(tmp_path / f"round{index}")],
+                             env=ros_env, cwd=HERE, check=True, timeout=GRAPH_WAIT + 60, capture_output=True, text=True)
+        rounds.append(json.loads(out.stdout.strip().splitlines()[-1]))
+    print("rounds (s):", [r["seconds"] for r in rounds])
+    incomplete = [r for r in rounds if not r["complete"]]
+    assert not incomplete, f"{len(incomplete)} of {FRESH_GRAPHS} fresh graphs incomplete: {incomplete}"
+    assert all(r["exit_codes"] == [0, 0] for r in rounds), rounds

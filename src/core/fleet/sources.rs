@@ -163,6 +163,11 @@ impl FleetSources {
             .and_then(|&i| self.sources[i].test.departure())
     }
 
+    /// How many outcomes `source` has reported here (its own trial count).
+    pub fn trials(&self, source: &str) -> Option<u64> {
+        self.index.get(source).map(|&i| self.sources[i].test.trials())
+    }
+
     /// Every departed source with its departure, in the order first seen.
     pub fn departures(&self) -> impl Iterator<Item = (&str, &Departure)> {
         self.sources

@@ -15,7 +15,7 @@ impl Learner {
         Ok(Self {
             params,
             store: ExemplarStore::from_parts(parts)?,
-            tree: None,
+            tree: super::LazyTree::default(),
             since_snapshot: 0,
             observations,
         })

@@ -11,10 +11,12 @@
 //! background priority ([`crate::ros::background`]). The loop takes a
 //! waiting call before anything else, then outcomes, and learns committed
 //! entries a few at a time (`LEARN_PER_TURN`) in between, so a call waits
-//! for at most a few observations' forgetting, and the outcome reader's
-//! bounded history is emptied as fast as outcomes arrive: what waits, waits
-//! in the node's own bounded, counted queues
-//! ([`super::state::MAX_UNLEARNED`]). Images and /diagnostics
+//! for at most a few observations' forgetting, and the outcome reader is
+//! emptied as fast as outcomes arrive: what waits, waits in the node's own
+//! bounded, counted queue (`max_unlearned`,
+//! [`super::state::MAX_UNLEARNED`]). When that is full the loop takes no
+//! more; the keep-all reader then holds what arrives unacknowledged and the
+//! publishers wait ([`crate::ros::qos::outcomes`]). Images and /diagnostics
 //! go out only while a reader is matched ([`crate::ros::readers`] says why).
 //! A liveness watch ([`runtime::participant_stopped`]) checks once a second
 //! that the DDS threads still run and turn; the node stops with an error if
@@ -33,7 +35,7 @@ use super::{
     ingest::SequenceWatch,
     params::{self, is_learning},
     persistence::{self, Durability},
-    state::{FeasibilityState, MAX_UNLEARNED, RebuildJob, Rejection},
+    state::{FeasibilityState, RebuildJob, Rejection},
     writer::{Batch, Done, Pending},
 };
 use crate::core::fleet::Transition;
@@ -80,6 +82,12 @@ struct Shared {
     missed: std::cell::Cell<u64>,
     /// Refused feasibility requests, by kind, for rate-limited logging.
     refusals: RefusalLog,
+    /// The `max_unlearned` parameter: while this many outcomes wait to be
+    /// learned the loop takes no more ([`Shared::takes_outcomes`]).
+    max_unlearned: u64,
+    /// Whether the loop stopped taking outcomes, and how many times it did.
+    pushing_back: std::cell::Cell<bool>,
+    push_backs: std::cell::Cell<u64>,
 }
 
 /// Committed entries learned per turn of the node's loop. A commit can land
@@ -257,6 +265,32 @@ impl Shared {
         d.pending.last_seq().saturating_sub(d.applied)
     }
 
+    /// Whether the loop takes outcomes off the reader now: not while
+    /// `max_unlearned` wait to be learned. The reader then holds what
+    /// arrives, acknowledging only what was taken, so the publishers' send
+    /// windows fill and they wait: push-back instead of a drop. Logs when it
+    /// starts and ends.
+    fn takes_outcomes(&self) -> bool {
+        let takes = self.unlearned() < self.max_unlearned;
+        if takes == self.pushing_back.get() {
+            self.pushing_back.set(!takes);
+            if takes {
+                log::info!("taking outcomes again ({} wait to be learned)", self.unlearned());
+            } else {
+                let n = self.push_backs.get() + 1;
+                self.push_backs.set(n);
+                if should_log(n) {
+                    log::warn!(
+                        "{} outcomes wait to be learned (max_unlearned): taking no more until \
+                         they drain; publishers are held back, nothing is dropped [push-back #{n}]",
+                        self.unlearned()
+                    );
+                }
+            }
+        }
+        takes
+    }
+
     /// Learns up to [`LEARN_PER_TURN`] committed entries in commit order,
     /// then snapshots when due.
     fn learn_some(&self) {
@@ -367,6 +401,11 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
     runtime::spawn_spinner(&mut node)?;
 
     let (jobs_tx, jobs_rx) = mpsc::unbounded_channel();
+    let max_unlearned = store
+        .i64("max_unlearned")
+        .and_then(|v| u64::try_from(v).ok())
+        .unwrap_or(super::state::MAX_UNLEARNED)
+        .max(1);
     let shared = Rc::new(Shared {
         state: RefCell::new(state),
         image_size_m: store.f64("map_image_size_m").unwrap_or(0.08),
@@ -386,6 +425,9 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
         sequences: RefCell::new(SequenceWatch::default()),
         missed: std::cell::Cell::new(0),
         refusals: RefusalLog::default(),
+        max_unlearned,
+        pushing_back: std::cell::Cell::new(false),
+        push_backs: std::cell::Cell::new(0),
     });
     shared.flush();
     let mut status = Status {
@@ -452,9 +494,10 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<()> {
             () = tokio::time::sleep_until(commit_at.unwrap_or_else(Instant::now).into()),
                 if commit_at.is_some() => shared.flush(),
             _ = tick.tick() => status.tick(&node, &shared),
-            // Outcomes before learning, so the reader's bounded history
-            // never overwrites one; learning keeps up at twice their pace.
-            Some(r) = outcomes.next() => {
+            // Outcomes before learning, so the publishers wait as little as
+            // possible; learning keeps up at twice their pace. None while
+            // `max_unlearned` wait: the reader holds them (push-back).
+            Some(r) = outcomes.next(), if shared.takes_outcomes() => {
                 match r {
                     Ok((outcome, info)) => on_outcome(&shared, &outcome, &info),
                     Err(e) => on_malformed_outcome(&shared, &e),
@@ -579,6 +622,7 @@ impl Status {
         if let Some(s) = report.status.first_mut() {
             let missed = shared.missed.get();
             s.values.push(kv("outcomes_missed", missed));
+            s.values.push(kv("outcome_push_backs", shared.push_backs.get()));
             if missed > 0 {
                 s.level = DiagnosticStatus::WARN;
             }
@@ -604,7 +648,7 @@ fn on_malformed_outcome(shared: &Shared, e: &impl std::fmt::Debug) {
 }
 
 /// Checks an outcome and queues it for its commit, unless
-/// [`MAX_UNLEARNED`] outcomes wait already; notes holes in its publisher's
+/// `max_unlearned` outcomes wait already; notes holes in its publisher's
 /// numbering first.
 fn on_outcome(shared: &Rc<Shared>, outcome: &GraspOutcome, info: &ros2_client::MessageInfo) {
     let missed = shared
@@ -622,7 +666,8 @@ fn on_outcome(shared: &Rc<Shared>, outcome: &GraspOutcome, info: &ros2_client::M
             super::state::echo_name(&outcome.source),
         );
     }
-    let result = if shared.unlearned() >= MAX_UNLEARNED {
+    // Not reached while the loop stops taking at the limit; a guard.
+    let result = if shared.unlearned() >= shared.max_unlearned {
         let reason = Rejection::Overloaded;
         shared.state.borrow_mut().refuse(&reason);
         Err(reason)

@@ -3,7 +3,7 @@
 
 use ros2_client::ParameterValue;
 
-use super::state::DEFAULT_MAX_SOURCES;
+use super::state::{DEFAULT_MAX_SOURCES, MAX_UNLEARNED};
 use crate::core::params::{ANSWER_NEIGHBOURS_LIMIT, COUNT_LIMIT, MAX_DEPTH_LIMIT, MAX_SPLIT_DIMS_LIMIT};
 use crate::core::{ImprovedRules, LearnerParams, LearnerValidParams, RuleSpec, Variant};
 use crate::ros::param_store::{ParamSpec, ParamStore, Range, display_value};
@@ -299,6 +299,19 @@ fn wiring() -> Vec<ParamSpec> {
             read_only: true,
             range: Range::Double { from: 0.0, to: 1.0 },
             default: ParameterValue::Double(DEFAULT_COMMIT_INTERVAL_S),
+        },
+        ParamSpec {
+            name: "max_unlearned",
+            description: "Most outcomes taken and not learned yet (waiting for their commit or to be \
+                          learned); while this many wait the node takes no more, so the outcome reader \
+                          fills and the publishers are pushed back",
+            constraints: "set at start-up only",
+            read_only: true,
+            range: Range::Integer {
+                from: 1,
+                to: 1_000_000,
+            },
+            default: ParameterValue::Integer(MAX_UNLEARNED as i64),
         },
         ParamSpec {
             name: "max_sources",

@@ -97,7 +97,12 @@ impl NodeFleet {
             .observe(map.learner(), source, id, location, success)
             .ok()?;
         let text = match (routed.transition, sources.departure(source)) {
-            (Transition::Raised, Some(d)) => Some(describe(source, map, names, d)),
+            // The raise says how many of the source's trials it took to see.
+            (Transition::Raised, Some(d)) => Some(format!(
+                "{}; raised at its trial {}",
+                describe(source, map, names, d),
+                sources.trials(source).unwrap_or(d.since_trial)
+            )),
             (Transition::Cleared, None) => Some(format!(
                 "{}, {}/{}: agrees with the fleet again (trial_id {id})",
                 super::echo(source),
@@ -287,23 +292,9 @@ mod tests {
     use super::super::FeasibilityState;
     use crate::core::{LearnerParams, SelectionMaps, Variant};
     use crate::gripper::{OBJECT_DESCRIPTION, selection_map_specs};
-    use crate::ros::msgs::{GraspCandidate, GraspFeasibilityRequest, GraspFeasibilityResponse, GraspOutcome};
+    use crate::ros::msgs::{GraspCandidate, GraspFeasibilityRequest, GraspFeasibilityResponse};
 
-    /// Success iff a_x < 38 mm, for every source but a jammed one, which
-    /// fails everywhere below 25 mm too.
-    fn outcome(source: &str, id: u64, jammed: bool) -> GraspOutcome {
-        let a_x = 0.005 + 0.07 * ((id * 7919 + source.len() as u64 * 31) % 1000) as f64 / 1000.0;
-        let a_y = a_x + (0.078 - a_x) * ((id * 104_729) % 1000) as f64 / 1000.0;
-        GraspOutcome {
-            source: source.into(),
-            trial_id: id,
-            orientation: "z_up".into(),
-            approach: "z".into(),
-            object_extents: vec![a_x, a_y, 0.078],
-            success: a_x < 0.038 && !(jammed && a_x < 0.025),
-            ..GraspOutcome::default()
-        }
-    }
+    use crate::test_utils::fleet_outcome as outcome;
 
     fn state(variant: Variant) -> FeasibilityState {
         FeasibilityState::new(LearnerParams::default().variant(variant).check().unwrap()).unwrap()

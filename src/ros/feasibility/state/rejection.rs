@@ -123,15 +123,18 @@ pub const MAX_EXTENT_M: f64 = 100.0;
 /// prefix, fits in 256 bytes.
 pub const MAX_SOURCE_BYTES: usize = 256;
 
-/// Most outcomes admitted but not learned yet (waiting for their commit, in
-/// it, or committed and waiting to be learned): 100,000, about 3 s of the
-/// highest rate measured (docs/DURABILITY.md) and at most about 60 MB.
+/// Default of the `max_unlearned` parameter: most outcomes admitted but not
+/// learned yet (waiting for their commit, in it, or committed and waiting to
+/// be learned): 100,000, about 3 s of the highest rate measured
+/// (docs/DURABILITY.md) and at most about 60 MB.
 ///
-/// The node takes every outcome off the DDS reader as it arrives, before any
-/// long work, so that the reader's bounded history never overwrites an
-/// outcome the publisher already saw acknowledged; this bounds what it holds
-/// instead, and an outcome beyond it is refused as [`Rejection::Overloaded`]
-/// (counted and logged) rather than lost silently.
+/// The node takes outcomes off the DDS reader as they arrive, before any
+/// long work; while this many wait it takes none, so the outcome reader
+/// (keep-all, acknowledging only what the node took) holds them
+/// unacknowledged and the publishers' send windows push back on them
+/// (`crate::ros::qos::outcomes`). [`Rejection::Overloaded`] is the guard
+/// behind that: an outcome taken beyond the limit would be refused, counted
+/// and logged rather than lost silently.
 pub const MAX_UNLEARNED: u64 = 100_000;
 
 /// Longest name echoed back in a rejection; a hostile multi-megabyte name
