@@ -16,13 +16,34 @@ use ros2_client::WriteError;
 use ros2_client::{EntityKind, GraphEvent, Node, NodeEvent, Publisher};
 use serde::Serialize;
 
+/// Why [`publish_patiently`] gave up.
+#[derive(Debug, Clone, PartialEq, Eq)]
+pub enum PublishError {
+    /// The writer's queue stayed full for the whole wait: a reliable reader
+    /// has not acknowledged (it pushes back, or it died and its lease has
+    /// not yet run out). Trying again later is right.
+    StillBlocked,
+    /// The writer failed in another way (its DDS participant is gone, the
+    /// message did not serialize): trying again will not help.
+    Failed(String),
+}
+
+impl std::fmt::Display for PublishError {
+    fn fmt(&self, f: &mut std::fmt::Formatter<'_>) -> std::fmt::Result {
+        match self {
+            Self::StillBlocked => write!(f, "the writer stayed blocked for about a second"),
+            Self::Failed(e) => write!(f, "{e}"),
+        }
+    }
+}
+
 /// Tries to publish for about a second while the writer's queue is full
 /// (a reliable reader that stopped acknowledging, e.g. a learner killed a
 /// moment ago), instead of dropping the message at the first refusal.
 pub async fn publish_patiently<M: Serialize + std::fmt::Debug>(
     publisher: &Publisher<M>,
     message: M,
-) -> Result<(), String> {
+) -> Result<(), PublishError> {
     let mut message = message;
     for _ in 0..100 {
         match publisher.async_publish(message).await {
@@ -31,10 +52,10 @@ pub async fn publish_patiently<M: Serialize + std::fmt::Debug>(
                 message = data;
                 tokio::time::sleep(Duration::from_millis(10)).await;
             }
-            Err(e) => return Err(format!("{e:?}")),
+            Err(e) => return Err(PublishError::Failed(format!("{e:?}"))),
         }
     }
-    Err("the writer stayed blocked for 1 s".into())
+    Err(PublishError::StillBlocked)
 }
 
 /// The last `depth` messages, each with when it was recorded.

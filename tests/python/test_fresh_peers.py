@@ -105,7 +105,9 @@ def test_fresh_clients_first_calls_are_answered(learner, rclpy_server, ros_env):
 
 ONE_SHOT = textwrap.dedent(
     """
-    import sys, time, rclpy
+    import faulthandler, sys, time
+    faulthandler.dump_traceback_later(20, exit=False)  # where it hangs, should it ever
+    import rclpy
     from darling_grasp_msgs.msg import GraspOutcome
     rclpy.init()
     node = rclpy.create_node("one_shot_robot")
@@ -127,8 +129,14 @@ def test_one_shot_publishers_are_all_learned(learner, rclpy_node, ros_env):
     """A robot script that publishes one outcome and exits at once: 20 of 20."""
     before = diagnostics_value(rclpy_node, "outcomes_accepted")
     for i in range(ONE_SHOTS):
-        subprocess.run([sys.executable, "-c", ONE_SHOT, "one_shot", str(i), "1"], env=ros_env, check=True,
-                       timeout=30)
+        try:
+            subprocess.run([sys.executable, "-c", ONE_SHOT, "one_shot", str(i), "1"], env=ros_env, check=True,
+                           timeout=30, stderr=subprocess.PIPE, text=True)
+        except subprocess.TimeoutExpired as e:
+            stacks = e.stderr.decode(errors="replace") if isinstance(e.stderr, bytes) else e.stderr
+            raise AssertionError(f"one-shot publisher {i} did not exit within 30 s; its stacks:\n{stacks}") from e
+        except subprocess.CalledProcessError as e:
+            raise AssertionError(f"one-shot publisher {i} failed ({e.returncode}):\n{e.stderr}") from e
     expected = before + ONE_SHOTS
     spin_until(rclpy_node, lambda: diagnostics_value(rclpy_node, "outcomes_accepted") >= expected, 5)
     learned = diagnostics_value(rclpy_node, "outcomes_accepted") - before

@@ -8,7 +8,7 @@ use std::{cell::RefCell, path::PathBuf, rc::Rc, time::Duration};
 
 use anyhow::anyhow;
 use futures::StreamExt;
-use ros2_client::{Client, ServiceMapping};
+use ros2_client::{Client, Publisher, ServiceMapping};
 
 use super::{
     params,
@@ -22,7 +22,7 @@ use crate::ros::{
     param_server::{ApplyFn, ParamServer},
     param_store::ParamStore,
     qos,
-    resend::{MissedTrials, ResendHistory, publish_patiently},
+    resend::{MissedTrials, PublishError, ResendHistory, publish_patiently},
     runtime,
     service_util::ReplyGate,
     std_msgs::{Float64, SetBoolRequest, SetBoolResponse},
@@ -64,6 +64,45 @@ impl Stop {
     async fn wait(&self) {
         let mut raised = self.0.clone();
         let _ = raised.wait_for(|v| *v).await;
+    }
+}
+
+/// Publishes a trial, waiting as long as the learner pushes back: its
+/// reader acknowledges only what it took, so a full send window means a
+/// learner that is behind (or paused, or dead with its lease still running),
+/// and a trial the gripper made must not be dropped for that. The simulation
+/// waits with it, as a robot whose planner needs the learner would. Only a
+/// stop or a writer that failed for good ends the wait early, and that is logged.
+async fn publish_trial(outcomes: &Publisher<GraspOutcome>, outcome: GraspOutcome, stop: &Stop) {
+    let trial = outcome.trial_id;
+    let mut waiting = false;
+    loop {
+        let published = tokio::select! {
+            () = stop.wait() => {
+                log::warn!("stopping with trial id {trial} not published: the learner was not taking trials");
+                return;
+            }
+            r = publish_patiently(outcomes, outcome.clone()) => r,
+        };
+        match published {
+            Ok(()) => {
+                if waiting {
+                    log::info!("trial id {trial} published: the learner takes trials again");
+                }
+                return;
+            }
+            Err(PublishError::StillBlocked) if !waiting => {
+                log::warn!(
+                    "trial id {trial} waits for the learner to take earlier trials; the simulation waits with it"
+                );
+                waiting = true;
+            }
+            Err(PublishError::StillBlocked) => {}
+            Err(PublishError::Failed(e)) => {
+                log::error!("cannot publish trial id {trial}: {e}");
+                return;
+            }
+        }
     }
 }
 
@@ -314,9 +353,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
                         if stop.is_set() {
                             break;
                         }
-                        if let Err(e) = publish_patiently(&outcomes, o).await {
-                            log::warn!("cannot re-publish a trial: {e}");
-                        }
+                        publish_trial(&outcomes, o, &stop).await;
                     }
                 }
             }
@@ -350,9 +387,7 @@ pub async fn run(setup: NodeSetup, store: ParamStore) -> anyhow::Result<Vec<Erro
                     log::warn!("finger jammed after {} trials", trial - 1);
                 }
                 history.record(&outcome);
-                if let Err(e) = publish_patiently(&outcomes, outcome).await {
-                    log::warn!("cannot publish trial {trial}: {e}");
-                }
+                publish_trial(&outcomes, outcome, &stop).await;
                 if trial.is_multiple_of(eval_every) || trial == max_trials {
                     match measure(&sim, &client, &stop).await {
                         Some(error) => {
