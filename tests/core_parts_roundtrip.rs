@@ -1,4 +1,5 @@
-//! A store rebuilt with `ExemplarStore::from_parts(store.to_parts())` must
+//! A learner rebuilt with `Learner::from_parts(learner.store_parts(), ..)`
+//! (the store and the improved forgetting's state beside it) must
 //! continue exactly like the original: same parts after every following
 //! observation, same ids and forgetting counts, same neighbours, same trees.
 //! This is what a restore of the feasibility node (newest snapshot + journal
@@ -11,7 +12,7 @@
 //! reach events expire). `DARLING_PARTS_HEAVY=1` runs many more cases (use
 //! `--release`: about a minute).
 
-use darling_grasp::core::{DarlingTree, ExemplarStore, LearnerParams, LearnerValidParams, Variant};
+use darling_grasp::core::{DarlingTree, Learner, LearnerParams, LearnerValidParams, Variant};
 use rand::{Rng, SeedableRng};
 use rand_chacha::ChaCha8Rng;
 
@@ -137,44 +138,59 @@ fn run_case(
         valid(&base.clone().beta((beta * 3.0).min(1.0)), other),
     ];
     let window = |set: &LearnerValidParams| {
-        darling_grasp::core::forgetting::recently_reached::window(set.rules(), set.beta())
+        darling_grasp::core::forgetting::improved::recently_reached::window(set.rules(), set.beta())
     };
     // Long enough for every reach a copy started with to expire, twice.
     let horizon = 2 * window(&sets[0]).max(window(&sets[1])) as usize + 20;
-    let mut original = ExemplarStore::new(s.dims);
+    let mut original = Learner::new(s.dims, sets[0].clone()).unwrap();
     // Clone points: early ones (small stores, first expiries) and random ones.
     let mut at: Vec<usize> = (0..clones).map(|_| rng.random_range(0..n)).collect();
     at.extend([0, 1, 3, 40]);
     at.sort_unstable();
     at.dedup();
     let last_at = at[at.len() - 1];
-    let mut copies: Vec<(usize, ExemplarStore)> = Vec::new();
+    let mut copies: Vec<(usize, Learner)> = Vec::new();
     let ctx = |k: usize, i: usize| {
         format!(
             "seed {seed}, dims {dims}, {variant:?}, {name}: clone before observation {k}, observation {i}"
         )
     };
-    let mut before = original.to_parts();
+    let restore = |parts: &darling_grasp::core::forgetting::StoreParts, params: &LearnerValidParams| {
+        Learner::from_parts(parts.clone(), 0, params.clone())
+    };
+    let mut before = original.store_parts();
     for (i, ((p, success), &set)) in s.points.iter().zip(&s.params).enumerate() {
         if at.binary_search(&i).is_ok() {
-            let copy =
-                ExemplarStore::from_parts(before.clone()).unwrap_or_else(|e| panic!("{}: {e}", ctx(i, i)));
-            assert_eq!(copy.to_parts(), before, "{}: parts do not round-trip", ctx(i, i));
+            let copy = restore(&before, &sets[0]).unwrap_or_else(|e| panic!("{}: {e}", ctx(i, i)));
+            assert_eq!(
+                copy.store_parts(),
+                before,
+                "{}: parts do not round-trip",
+                ctx(i, i)
+            );
             copies.push((i, copy));
             cov.clones += 1;
         }
         let params = &sets[set];
-        let want = original.observe(p, *success, params).unwrap();
-        let parts = original.to_parts();
+        original.set_params(params.clone());
+        let want = original.observe(p, *success).unwrap();
+        let parts = original.store_parts();
         for (k, copy) in &mut copies {
-            let got = copy.observe(p, *success, params).unwrap();
-            assert_eq!(got, want, "{}: observe returned differently", ctx(*k, i));
-            assert_eq!(copy.to_parts(), parts, "{}: parts differ", ctx(*k, i));
+            copy.set_params(params.clone());
+            let got = copy.observe(p, *success).unwrap();
+            assert_eq!(
+                got.forgotten,
+                want.forgotten,
+                "{}: observe returned differently",
+                ctx(*k, i)
+            );
+            assert_eq!(got.id, want.id, "{}: observe returned differently", ctx(*k, i));
+            assert_eq!(copy.store_parts(), parts, "{}: parts differ", ctx(*k, i));
             assert_eq!(copy.len(), original.len(), "{}", ctx(*k, i));
             cov.compared += 1;
         }
         // Coverage of the original's step.
-        let (_, forgotten) = want;
+        let forgotten = want.forgotten;
         cov.deleting += usize::from(forgotten.deleted > 0);
         cov.multi_reach += usize::from(forgotten.decayed > 1);
         cov.switched += set;
@@ -184,8 +200,11 @@ fn run_case(
         debug_assert!(counted(&parts.reached) <= original.len());
         if i % 500 == 499 {
             for (k, copy) in &mut copies {
-                let a: Vec<u64> = original.nearest(p, 7).unwrap().iter().map(|e| e.id).collect();
-                let b: Vec<u64> = copy.nearest(p, 7).unwrap().iter().map(|e| e.id).collect();
+                let ids = |l: &Learner| -> Vec<u64> {
+                    let mut store = l.store().clone();
+                    store.nearest(p, 7).unwrap().iter().map(|e| e.id).collect()
+                };
+                let (a, b) = (ids(&original), ids(copy));
                 assert_eq!(a, b, "{}: neighbours differ", ctx(*k, i));
             }
         }

@@ -221,7 +221,7 @@ fn restore_equals_replay(schedule: Schedule, n: u64, seed: u64) -> u64 {
     // The stores slot by slot, compared without the snapshot codec first
     // (a short message when they differ), then everything as above.
     for (r, w) in restored.state.maps().maps().iter().zip(reference.maps().maps()) {
-        let (r_parts, w_parts) = (r.learner().store().to_parts(), w.learner().store().to_parts());
+        let (r_parts, w_parts) = (r.learner().store_parts(), w.learner().store_parts());
         assert!(
             r_parts == w_parts,
             "map {}/{}: the restored store ({} exemplars, next id {}) differs from the replay's ({}, {})",

@@ -398,11 +398,7 @@ fn improved_live_answers_equal_a_brute_force_reading_of_the_store() {
             if step % 13 != 0 {
                 continue;
             }
-            let since = learner
-                .store()
-                .training_set()
-                .since_change()
-                .map_or(0, |s| s.len());
+            let since = learner.training_set().since_change().map_or(0, |s| s.len());
             episodes += usize::from(since > 0);
             let mut queries: Vec<Vec<f64>> = (0..8)
                 .map(|_| (0..dims).map(|_| rng.random_range(-0.2..1.2)).collect())

@@ -1,5 +1,10 @@
 //! One DARLING learner: a forgetting-filtered store plus its last built tree.
 //!
+//! The store forgets by the paper's rules ([`ExemplarStore`]); the improved
+//! variant's rules and their state are [`ImprovedForgetting`], which the
+//! learner holds beside the store. [`Learner::observe`] is the one place
+//! that chooses between them, per observation, by the variant in force.
+//!
 //! The schedule is the paper's (§4): every observation is forgotten around
 //! and inserted at once; the tree is rebuilt every `rebuild_every`
 //! observations, and the paper variant's predictions use the last tree
@@ -19,7 +24,8 @@ use lazy::LazyTree;
 use super::darling::{DarlingTree, Prediction};
 use super::error::CoreError;
 use super::exemplar::{Exemplar, TrainingSet, check_point};
-use super::forgetting::{ExemplarStore, Forgotten};
+use super::forgetting::improved::ImprovedForgetting;
+use super::forgetting::{ExemplarStore, Forgotten, StoreParts};
 use super::params::{LearnerValidParams, Variant};
 
 /// What one observation did.
@@ -38,6 +44,9 @@ pub struct Observed {
 pub struct Learner {
     params: LearnerValidParams,
     store: ExemplarStore,
+    /// The improved variant's state, followed under either variant (see
+    /// [`ImprovedForgetting`]: a switch of variant continues exactly).
+    improved: ImprovedForgetting,
     tree: LazyTree,
     since_snapshot: usize,
     observations: u64,
@@ -52,6 +61,7 @@ impl Learner {
         Ok(Self {
             params,
             store: ExemplarStore::new(dims),
+            improved: ImprovedForgetting::default(),
             tree: LazyTree::default(),
             since_snapshot: 0,
             observations: 0,
@@ -76,7 +86,11 @@ impl Learner {
 
     /// Forgets around the observation and stores it; never rebuilds.
     pub fn observe(&mut self, location: &[f64], success: bool) -> Result<Observed, CoreError> {
-        let (id, forgotten) = self.store.observe(location, success, &self.params)?;
+        let (store, params) = (&mut self.store, &self.params);
+        let (id, forgotten) = match params.variant() {
+            Variant::Paper => self.improved.observe_paper(store, location, success, params)?,
+            Variant::Improved => self.improved.observe(store, location, success, params)?,
+        };
         self.observations += 1;
         self.since_snapshot += 1;
         Ok(Observed {
@@ -93,7 +107,8 @@ impl Learner {
         let observed = self.observe(location, success)?;
         if observed.rebuild_due {
             self.since_snapshot = 0;
-            self.tree.defer(self.store.snapshot(), self.params.clone());
+            let snapshot = self.store.snapshot(self.improved.episode_start());
+            self.tree.defer(snapshot, self.params.clone());
         }
         Ok(observed)
     }
@@ -108,7 +123,14 @@ impl Learner {
     /// count towards the next rebuild.
     pub fn take_training_set(&mut self) -> TrainingSet {
         self.since_snapshot = 0;
-        self.store.training_set()
+        self.training_set()
+    }
+
+    /// The set the next tree would be built from: the stored exemplars and,
+    /// during a change episode, those stored since it began
+    /// ([`TrainingSet::since_change`]).
+    pub fn training_set(&self) -> TrainingSet {
+        self.store.training_set_since(self.improved.episode_start())
     }
 
     /// Installs a tree built from an earlier snapshot.
@@ -123,7 +145,7 @@ impl Learner {
     pub fn predict(&self, query: &[f64]) -> Result<Prediction<'_>, CoreError> {
         check_point(query, self.dims())?;
         if self.params.variant() == Variant::Improved {
-            return Ok(live::answer(&self.store, &self.params, query));
+            return Ok(live::answer(self, query));
         }
         Ok(match self.tree.get() {
             Some(tree) => tree.predict_checked(query),
@@ -159,5 +181,10 @@ impl Learner {
     /// The store itself (neighbour queries, inspection).
     pub fn store(&self) -> &ExemplarStore {
         &self.store
+    }
+
+    /// The store and the improved state beside it, as saved (see [`StoreParts`]).
+    pub fn store_parts(&self) -> StoreParts {
+        StoreParts::of(&self.store, &self.improved)
     }
 }

@@ -47,9 +47,9 @@ impl Confidence {
 /// `Paper` is the algorithm exactly as published. `Improved` changes the
 /// forgetting rules and the answer: a neighbour whose outcome the new
 /// observation contradicts decays at the faster rate `tau_contradicted`
-/// ([`crate::core::forgetting::outcome_aware`]); m counts only the part of
+/// ([`crate::core::forgetting::improved::outcome_aware`]); m counts only the part of
 /// the store new observations recently reached
-/// ([`crate::core::forgetting::recently_reached`]), so a newly sampled region
+/// ([`crate::core::forgetting::improved::recently_reached`]), so a newly sampled region
 /// is not starved; and answers are read from the live store, not from the
 /// last tree ([`crate::core::learner::live`]). Regions no new observation
 /// reaches keep their weight under both.

@@ -9,7 +9,7 @@ use super::codec::{Decoder, Encoder};
 use super::entry::{params_text, parse_params};
 use crate::core::LearnerValidParams;
 use crate::core::forgetting::StoreParts;
-use crate::core::forgetting::prequential_alarm::{AlarmParts, Episode};
+use crate::core::forgetting::improved::prequential_alarm::{AlarmParts, Episode};
 
 /// Format version of [`Snapshot::encode`]; bumped on any layout change.
 ///
@@ -397,13 +397,11 @@ mod tests {
             .variant(crate::core::Variant::Improved)
             .check()
             .expect("valid");
-        let mut store = crate::core::forgetting::ExemplarStore::new(1);
+        let mut learner = crate::core::Learner::new(1, params).expect("one attribute");
         for i in 0..5 {
-            store
-                .observe(&[f64::from(i)], i % 2 == 0, &params)
-                .expect("finite");
+            learner.observe(&[f64::from(i)], i % 2 == 0).expect("finite");
         }
-        let mut parts = store.to_parts();
+        let mut parts = learner.store_parts();
         parts.alarm = alarm;
         let mut s = snapshot(Vec::new());
         s.maps.push(MapSnapshot {

@@ -94,8 +94,7 @@ impl FleetSources {
         success: bool,
     ) -> Result<Routed, FleetError> {
         check_point(location, shared.dims())?;
-        let scored_miss = (!shared.is_empty())
-            .then(|| live::answer(shared.store(), shared.params(), location).feasible != success);
+        let scored_miss = (!shared.is_empty()).then(|| live::answer(shared, location).feasible != success);
         let i = self.source_index(source, shared)?;
         let rate = self.rate_of_others(i);
         let params = self.params;
@@ -234,7 +233,7 @@ impl FleetSources {
                 .map(|s| SourceParts {
                     name: s.name.clone(),
                     observations: s.own.observations(),
-                    store: s.own.store().to_parts(),
+                    store: s.own.store_parts(),
                     test: s.test.to_parts(),
                     held: s.held.clone(),
                 })

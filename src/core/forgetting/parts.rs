@@ -1,14 +1,18 @@
-//! The store's complete slot layout, so a saved store continues exactly as
-//! the original would: same ids, same weights, same slot reuse, same order
-//! of [`ExemplarStore::iter`] and hence the same training sets and trees.
+//! The store's complete slot layout and the improved forgetting's state
+//! beside it, so a saved learner continues exactly as the original would:
+//! same ids, same weights, same slot reuse, same order of
+//! [`ExemplarStore::iter`] and hence the same training sets and trees.
 
 use super::ExemplarStore;
-use super::prequential_alarm::{AlarmParts, PrequentialAlarm};
-use super::recently_reached::RecentlyReached;
+use super::improved::ImprovedForgetting;
+use super::improved::prequential_alarm::AlarmParts;
 use crate::core::exemplar::check_point;
 use crate::core::neighbours::NeighbourIndex;
 
-/// Everything that decides an [`ExemplarStore`]'s future, slot by slot.
+/// Everything that decides the future of an [`ExemplarStore`] and of the
+/// [`ImprovedForgetting`] beside it, slot by slot: the form a learner's
+/// store is saved in (`persist::snapshot`), one record for both because the
+/// recently-reached marks are per slot and are checked against the slots.
 ///
 /// Dead slots are kept (their location is irrelevant but the slot numbers
 /// are reused in `free` order), because which slot a new exemplar lands in
@@ -36,37 +40,38 @@ pub struct StoreParts {
     /// Per slot, the observation (on `clock`) that last reached it — decayed
     /// it or stored it — while it still counts as recently reached; `None`
     /// otherwise. The improved variant's neighbourhood size counts these
-    /// slots; they are kept under the paper's rules too, so a switch of
-    /// variant continues exactly.
+    /// slots; [`ImprovedForgetting`] keeps them under the paper's rules too,
+    /// so a switch of variant continues exactly.
     pub reached: Vec<Option<u64>>,
     /// The improved variant's change alarm (empty under the paper's rules).
     pub alarm: AlarmParts,
 }
 
-impl ExemplarStore {
-    /// The store's slot layout (see [`StoreParts`]).
-    pub fn to_parts(&self) -> StoreParts {
-        let (clock, reached) = self.recent.to_parts(self.alive.len());
+impl StoreParts {
+    /// The slot layout of `store` and the state of `improved` beside it.
+    pub(crate) fn of(store: &ExemplarStore, improved: &ImprovedForgetting) -> Self {
+        let (clock, reached, alarm) = improved.to_parts(store.alive.len());
         StoreParts {
-            dims: self.dims,
-            locations: self.locations.clone(),
-            weights: self.weights.clone(),
-            successes: self.successes.clone(),
-            ids: self.ids.clone(),
-            alive: self.alive.clone(),
-            free: self.free.clone(),
-            next_id: self.next_id,
+            dims: store.dims,
+            locations: store.locations.clone(),
+            weights: store.weights.clone(),
+            successes: store.successes.clone(),
+            ids: store.ids.clone(),
+            alive: store.alive.clone(),
+            free: store.free.clone(),
+            next_id: store.next_id,
             clock,
             reached,
-            alarm: self.alarm.to_parts(),
+            alarm,
         }
     }
 
-    /// Rebuilds a store from its slot layout, after checking that the layout
-    /// is one a store can have; the neighbour index is rebuilt from the live
-    /// slots (its shape never changes a search result, see `neighbours`).
-    pub fn from_parts(parts: StoreParts) -> Result<Self, String> {
-        check_parts(&parts)?;
+    /// Rebuilds the store and the improved state from these parts, after
+    /// checking that they are ones a store can have; the neighbour index is
+    /// rebuilt from the live slots (its shape never changes a search
+    /// result, see `neighbours`).
+    pub(crate) fn restore(self) -> Result<(ExemplarStore, ImprovedForgetting), String> {
+        check_parts(&self)?;
         let StoreParts {
             dims,
             locations,
@@ -79,7 +84,8 @@ impl ExemplarStore {
             clock,
             reached,
             alarm,
-        } = parts;
+        } = self;
+        let improved = ImprovedForgetting::from_parts(clock, &reached, alarm);
         let mut store = ExemplarStore::new(dims);
         store.locations = locations;
         store.weights = weights;
@@ -88,8 +94,6 @@ impl ExemplarStore {
         store.alive = alive;
         store.free = free;
         store.next_id = next_id;
-        store.recent = RecentlyReached::from_parts(clock, &reached);
-        store.alarm = PrequentialAlarm::from_parts(alarm);
         let live: Vec<u32> = (0..store.alive.len() as u32)
             .filter(|&s| store.alive[s as usize])
             .collect();
@@ -101,7 +105,7 @@ impl ExemplarStore {
         };
         index.rebuild(&points, live);
         store.index = index;
-        Ok(store)
+        Ok((store, improved))
     }
 }
 
@@ -185,21 +189,22 @@ mod tests {
             .check()
             .unwrap();
         let mut store = ExemplarStore::new(1);
+        let mut improved = ImprovedForgetting::default();
         let mut observed: u32 = 0;
         // Until some slot is dead at the end of an observation (a deletion
         // whose slot the new exemplar did not take).
-        while observed < 1000 && store.to_parts().alive.iter().all(|&a| a) || observed < 40 {
+        while observed < 1000 && store.alive.iter().all(|&a| a) || observed < 40 {
             let x = f64::from(observed % 7) + f64::from(observed % 5) * 0.1;
-            store.observe(&[x], observed.is_multiple_of(3), &params).unwrap();
+            improved
+                .observe(&mut store, &[x], observed.is_multiple_of(3), &params)
+                .unwrap();
             observed += 1;
         }
-        let parts = store.to_parts();
+        let parts = StoreParts::of(&store, &improved);
+        let round_trip = |p: StoreParts| p.restore().map(|(s, i)| StoreParts::of(&s, &i));
         assert_eq!(parts.clock, u64::from(observed));
         assert!(parts.reached.iter().any(Option::is_some));
-        assert_eq!(
-            ExemplarStore::from_parts(parts.clone()).unwrap().to_parts(),
-            parts
-        );
+        assert_eq!(round_trip(parts.clone()), Ok(parts.clone()));
         let dead = parts.alive.iter().position(|a| !a).expect("a deleted slot");
         for (what, bad) in [
             ("dead slot", {
@@ -219,7 +224,7 @@ mod tests {
                 p
             }),
         ] {
-            assert!(ExemplarStore::from_parts(bad).is_err(), "{what}");
+            assert!(bad.restore().is_err(), "{what}");
         }
     }
 }

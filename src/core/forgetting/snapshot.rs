@@ -24,9 +24,9 @@ pub(crate) struct StoreSnapshot {
 
 impl ExemplarStore {
     /// The slots as they are now; [`StoreSnapshot::training_set`] gives
-    /// exactly what [`ExemplarStore::training_set`] gives now.
-    pub(crate) fn snapshot(&self) -> StoreSnapshot {
-        let episode_start = self.alarm.episode().map(|episode| episode.start);
+    /// exactly what [`ExemplarStore::training_set_since`] gives now with
+    /// the same `episode_start`.
+    pub(crate) fn snapshot(&self, episode_start: Option<u64>) -> StoreSnapshot {
         StoreSnapshot {
             dims: self.dims,
             locations: self.locations.clone(),
@@ -42,13 +42,15 @@ impl ExemplarStore {
     }
 
     /// Locations and outcomes of the stored exemplars, for building a tree.
-    ///
-    /// During a change episode of the improved variant's alarm
-    /// ([`super::prequential_alarm::Episode`]) the set also carries the
-    /// exemplars stored since it began ([`TrainingSet::since_change`]), when
-    /// older ones remain beside them.
     pub fn training_set(&self) -> TrainingSet {
-        let start = self.alarm.episode().map(|episode| episode.start);
+        self.training_set_since(None)
+    }
+
+    /// [`Self::training_set`]; with the `start` of a change episode of the
+    /// improved variant's alarm ([`super::improved::prequential_alarm::Episode`])
+    /// the set also carries the exemplars stored since it began
+    /// ([`TrainingSet::since_change`]), when older ones remain beside them.
+    pub(crate) fn training_set_since(&self, start: Option<u64>) -> TrainingSet {
         let slots = Slots {
             dims: self.dims,
             locations: &self.locations,

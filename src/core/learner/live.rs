@@ -19,15 +19,20 @@
 //! answer, whatever the parameters, and the ranking and the exploration rule,
 //! which read these fields, read the same evidence that decided `feasible`.
 
+use super::Learner;
 use crate::core::darling::Prediction;
-use crate::core::forgetting::ExemplarStore;
 use crate::core::interval::{Interval, wilson_interval};
 use crate::core::params::LearnerValidParams;
 
-/// The answer at an already checked `query`.
-pub fn answer<'a>(store: &ExemplarStore, params: &LearnerValidParams, query: &[f64]) -> Prediction<'a> {
-    let (successes, support) =
-        store.nearest_outcomes(query, params.answer_neighbours(), params.answer_min_new());
+/// The answer of `learner`'s live store at an already checked `query`.
+pub fn answer<'a>(learner: &Learner, query: &[f64]) -> Prediction<'a> {
+    let params = &learner.params;
+    let (successes, support) = learner.store.nearest_outcomes(
+        query,
+        params.answer_neighbours(),
+        params.answer_min_new(),
+        learner.improved.episode_start(),
+    );
     let Some(interval) = wilson_interval(u64::from(successes), u64::from(support), params.coefficient())
     else {
         return Prediction::NO_TREE;

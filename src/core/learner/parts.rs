@@ -1,7 +1,7 @@
 //! A learner put back together from a saved store (restarts of the ROS node).
 
 use super::Learner;
-use crate::core::forgetting::{ExemplarStore, StoreParts};
+use crate::core::forgetting::StoreParts;
 use crate::core::params::LearnerValidParams;
 
 impl Learner {
@@ -12,9 +12,11 @@ impl Learner {
         observations: u64,
         params: LearnerValidParams,
     ) -> Result<Self, String> {
+        let (store, improved) = parts.restore()?;
         Ok(Self {
             params,
-            store: ExemplarStore::from_parts(parts)?,
+            store,
+            improved,
             tree: super::LazyTree::default(),
             since_snapshot: 0,
             observations,

@@ -1,9 +1,9 @@
 //! The constants of the improved variant's rules, as checked parameters.
 //!
 //! The improved variant adds a local change test
-//! ([`crate::core::forgetting::change_test`]), a store-wide change alarm
-//! ([`crate::core::forgetting::prequential_alarm`]) and a recently-reached
-//! neighbourhood size ([`crate::core::forgetting::recently_reached`]). Each
+//! ([`crate::core::forgetting::improved::change_test`]), a store-wide change alarm
+//! ([`crate::core::forgetting::improved::prequential_alarm`]) and a recently-reached
+//! neighbourhood size ([`crate::core::forgetting::improved::recently_reached`]). Each
 //! rule has a few constants; they were chosen on the tuning drift streams
 //! (the four streams of `cargo bench --bench drift_streams`, seeds 0 and 1)
 //! and are the defaults here. They are parameters so that their effect can

@@ -140,7 +140,7 @@ impl FeasibilityState {
                     orientation: m.orientation().to_owned(),
                     approach: m.approach().to_owned(),
                     observations: m.learner().observations(),
-                    store: m.learner().store().to_parts(),
+                    store: m.learner().store_parts(),
                 })
                 .collect(),
             sources,

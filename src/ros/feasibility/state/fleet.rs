@@ -327,7 +327,7 @@ mod tests {
             }
             assert!(s.take_fleet_events().is_empty());
             for (a, b) in s.maps().maps().iter().zip(plain.maps()) {
-                assert_eq!(a.learner().store().to_parts(), b.learner().store().to_parts());
+                assert_eq!(a.learner().store_parts(), b.learner().store_parts());
             }
         }
     }

@@ -17,7 +17,7 @@
 //! change is known, and m is small (β·N, about 8), so the m nearest alone
 //! clear an old region at the pace of its sampling. Twice that still stays
 //! inside the region the new observation samples (the locality tests of
-//! `forgetting` and `tests/core_improved.rs` hold; four times does not).
+//! `forgetting::improved` and `tests/core_improved.rs` hold; four times does not).
 //!
 //! Only observations inside the store's support count and act: those whose
 //! m-th neighbour is no farther than `alarm_support` times the typical distance.

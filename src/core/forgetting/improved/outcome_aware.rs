@@ -23,7 +23,7 @@
 //! least as fast as in the paper with √τ, so the store stays bounded by that
 //! τ's asymptote (fig. 8).
 
-use super::forgetting_coefficient;
+use crate::core::forgetting::forgetting_coefficient;
 
 /// Whether every one of the new observation's m nearest has its outcome.
 #[derive(Debug, Clone, Copy, PartialEq, Eq)]
