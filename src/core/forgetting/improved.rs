@@ -285,7 +285,9 @@ mod tests {
     use rand::{Rng, SeedableRng};
     use rand_chacha::ChaCha8Rng;
 
-    /// A store and the improved state beside it, stepped by the variant's rules.
+    /// A store and the improved state beside it, stepped by the variant's
+    /// rules as `Learner::observe` steps them (the learner itself is not
+    /// used here, so these tests read the forgetting alone).
     struct Stepper {
         store: ExemplarStore,
         improved: ImprovedForgetting,
