@@ -11,7 +11,8 @@
 //!
 //! Each bucket keeps its own copy of its points' coordinates and ids, side
 //! by side in one arena, so a search reads a bucket as one short contiguous
-//! run instead of reaching into the store slot by slot.
+//! run instead of reaching into the store slot by slot; the coordinates a
+//! dimension at a time, so its distances are computed together.
 //!
 //! Ties are broken by exemplar id (older first), so the neighbour set — and
 //! hence the whole forgetting process — is deterministic.
@@ -67,19 +68,37 @@ pub(crate) trait Points {
     fn id(&self, slot: u32) -> u64;
 }
 
+/// One node of the index: a split plane, or a bucket. 16 bytes, so four
+/// share a cache line; a split's children are adjacent, so one link
+/// names both.
 #[derive(Debug, Clone, Copy)]
-enum INode {
-    Split {
-        dim: u32,
-        threshold: f64,
-        left: u32,
-        right: u32,
-    },
-    /// Index into [`NeighbourIndex::buckets`].
-    Bucket(u32),
+struct INode {
+    /// The split plane; unused in a bucket.
+    threshold: f64,
+    /// The split dimension, or [`BUCKET`].
+    dim: u32,
+    /// A split's left child (its right child is `link + 1`), or a bucket's
+    /// index into [`NeighbourIndex::buckets`].
+    link: u32,
 }
 
-/// Where a bucket's entries lie in the arena.
+/// [`INode::dim`] of a bucket.
+const BUCKET: u32 = u32::MAX;
+
+impl INode {
+    fn bucket(b: u32) -> Self {
+        Self {
+            threshold: 0.0,
+            dim: BUCKET,
+            link: b,
+        }
+    }
+}
+
+/// Where a bucket's entries lie in the arena. Its coordinates are stored
+/// dimension by dimension (`cap` first coordinates, then `cap` second
+/// ones, …), so the distances to a whole bucket are computed a dimension at
+/// a time over contiguous values, which the compiler vectorises.
 #[derive(Debug, Clone, Copy)]
 struct Bucket {
     start: u32,
@@ -254,7 +273,7 @@ impl NeighbourIndex {
         self.bucket_of.iter_mut().for_each(|b| *b = NOT_INDEXED);
         self.len = slots.len();
         self.changes = 0;
-        self.nodes.push(INode::Bucket(0));
+        self.nodes.push(INode::bucket(0));
         self.build(points, 0, &mut slots);
     }
 
@@ -266,17 +285,16 @@ impl NeighbourIndex {
             None
         };
         let Some((dim, threshold, n_left)) = split else {
-            self.nodes[id] = INode::Bucket(self.new_bucket(points, slots));
+            self.nodes[id] = INode::bucket(self.new_bucket(points, slots));
             return;
         };
         let left = self.nodes.len();
-        self.nodes.push(INode::Bucket(0));
-        self.nodes.push(INode::Bucket(0));
-        self.nodes[id] = INode::Split {
-            dim: dim as u32,
+        self.nodes.push(INode::bucket(0));
+        self.nodes.push(INode::bucket(0));
+        self.nodes[id] = INode {
             threshold,
-            left: left as u32,
-            right: left as u32 + 1,
+            dim: dim as u32,
+            link: left as u32,
         };
         let (l, r) = slots.split_at_mut(n_left);
         self.build(points, left, l);
@@ -299,12 +317,14 @@ impl NeighbourIndex {
             self.set_bucket(s, bucket);
             self.slots.push(s);
             self.ids.push(points.id(s));
-            self.coords.extend_from_slice(points.point(s));
         }
-        let unused = cap - slots.len();
         self.slots.resize(start + cap, NOT_INDEXED);
         self.ids.resize(start + cap, 0);
-        self.coords.resize(self.coords.len() + unused * self.dims, 0.0);
+        for d in 0..self.dims {
+            let from = self.coords.len();
+            self.coords.extend(slots.iter().map(|&s| points.point(s)[d]));
+            self.coords.resize(from + cap, 0.0);
+        }
         self.buckets.push(Bucket {
             start: start as u32,
             len: slots.len() as u32,
@@ -338,18 +358,11 @@ impl NeighbourIndex {
         }
         let p = points.point(slot);
         let mut id = 0;
-        while let INode::Split {
-            dim,
-            threshold,
-            left,
-            right,
-        } = self.nodes[id]
-        {
-            id = if p[dim as usize] < threshold { left } else { right } as usize;
+        while self.nodes[id].dim != BUCKET {
+            let INode { threshold, dim, link } = self.nodes[id];
+            id = (link + u32::from(p[dim as usize] >= threshold)) as usize;
         }
-        let INode::Bucket(b) = self.nodes[id] else {
-            unreachable!("the descent ends at a bucket")
-        };
+        let b = self.nodes[id].link;
         self.len += 1;
         self.changes += 1;
         let bucket = self.buckets[b as usize];
@@ -357,7 +370,10 @@ impl NeighbourIndex {
             let e = (bucket.start + bucket.len) as usize;
             self.slots[e] = slot;
             self.ids[e] = points.id(slot);
-            self.coords[e * self.dims..(e + 1) * self.dims].copy_from_slice(p);
+            let (base, cap) = (bucket.start as usize * self.dims, bucket.cap as usize);
+            for (d, &v) in p.iter().enumerate() {
+                self.coords[base + d * cap + bucket.len as usize] = v;
+            }
             self.buckets[b as usize].len += 1;
             self.set_bucket(slot, b);
             return;
@@ -386,8 +402,11 @@ impl NeighbourIndex {
         let (e, last) = (start + pos, start + len - 1);
         self.slots[e] = self.slots[last];
         self.ids[e] = self.ids[last];
-        let d = self.dims;
-        self.coords.copy_within(last * d..(last + 1) * d, e * d);
+        let (base, cap) = (start * self.dims, bucket.cap as usize);
+        for d in 0..self.dims {
+            let column = base + d * cap;
+            self.coords[column + pos] = self.coords[column + len - 1];
+        }
         self.buckets[b as usize].len -= 1;
         self.bucket_of[slot as usize] = NOT_INDEXED;
         self.len -= 1;
@@ -488,47 +507,72 @@ impl NeighbourIndex {
     /// cannot hold anything at least as near as the current m-th neighbour.
     /// `D` is the number of dimensions, or 0 for "any, read from `q`".
     fn search<const D: usize>(&self, id: usize, q: &[f64], offsets: &mut [f64], best: &mut impl Best) {
-        match self.nodes[id] {
-            INode::Bucket(b) => {
-                let dims = if D == 0 { q.len() } else { D };
-                let q = &q[..dims];
-                let bucket = self.buckets[b as usize];
-                let (start, end) = (bucket.start as usize, (bucket.start + bucket.len) as usize);
-                let coords = &self.coords[start * dims..end * dims];
-                for (e, c) in (start..end).zip(coords.chunks_exact(dims)) {
-                    let d2 = squared_distance(q, &c[..dims]);
-                    if d2 <= best.bound() {
-                        best.offer(Neighbour {
-                            d2,
-                            id: self.ids[e],
-                            slot: self.slots[e],
-                        });
-                    }
+        let INode { threshold, dim, link } = self.nodes[id];
+        if dim == BUCKET {
+            return self.scan::<D>(link as usize, q, best);
+        }
+        let d = dim as usize;
+        let diff = q[d] - threshold;
+        // Left below the plane, right at or above it.
+        let near = link + u32::from(diff >= 0.0);
+        let far = link + u32::from(diff < 0.0);
+        self.search::<D>(near as usize, q, offsets, best);
+        // Summed afresh in dimension order, like `squared_distance`:
+        // each term is at most the matching term of any point in the
+        // far cell, so rounding can never prune a true neighbour. `diff`
+        // is substituted rather than stored first: reading the offsets
+        // back right after a store to one of them stalls the load.
+        let far_rd: f64 = offsets[..if D == 0 { offsets.len() } else { D }]
+            .iter()
+            .enumerate()
+            .map(|(i, &o)| if i == d { diff * diff } else { o * o })
+            .sum();
+        if far_rd <= best.bound() {
+            let old = offsets[d];
+            offsets[d] = diff;
+            self.search::<D>(far as usize, q, offsets, best);
+            offsets[d] = old;
+        }
+    }
+
+    /// Offers bucket `b`'s entries to `best`. A bucket of the usual
+    /// capacity has its distances computed together, every column over the
+    /// whole capacity (the unused tail holds finite leftovers, never
+    /// offered), in fixed-length loops the compiler unrolls and vectorises;
+    /// each distance is summed in dimension order, as `squared_distance`
+    /// sums it, so the values are the same bits.
+    fn scan<const D: usize>(&self, b: usize, q: &[f64], best: &mut impl Best) {
+        let bucket = self.buckets[b];
+        let (start, len, cap) = (bucket.start as usize, bucket.len as usize, bucket.cap as usize);
+        let dims = if D == 0 { q.len() } else { D };
+        let base = start * dims;
+        let ids = &self.ids[start..start + len];
+        let slots = &self.slots[start..start + len];
+        if D == 0 || cap != BUCKET_MAX {
+            // Any number of dimensions, or a bucket grown for coincident points.
+            for (j, (&id, &slot)) in ids.iter().zip(slots).enumerate() {
+                let mut d2 = 0.0;
+                for (d, &qd) in q[..dims].iter().enumerate() {
+                    let t = qd - self.coords[base + d * cap + j];
+                    d2 += t * t;
+                }
+                if d2 <= best.bound() {
+                    best.offer(Neighbour { d2, id, slot });
                 }
             }
-            INode::Split {
-                dim,
-                threshold,
-                left,
-                right,
-            } => {
-                let d = dim as usize;
-                let diff = q[d] - threshold;
-                let (near, far) = if diff < 0.0 { (left, right) } else { (right, left) };
-                self.search::<D>(near as usize, q, offsets, best);
-                let old = offsets[d];
-                offsets[d] = diff;
-                // Summed afresh in dimension order, like `squared_distance`:
-                // each term is at most the matching term of any point in the
-                // far cell, so rounding can never prune a true neighbour.
-                let far_rd: f64 = offsets[..if D == 0 { offsets.len() } else { D }]
-                    .iter()
-                    .map(|o| o * o)
-                    .sum();
-                if far_rd <= best.bound() {
-                    self.search::<D>(far as usize, q, offsets, best);
-                }
-                offsets[d] = old;
+            return;
+        }
+        let columns = &self.coords[base..base + D * BUCKET_MAX];
+        let mut d2s = [0.0f64; BUCKET_MAX];
+        for (column, &qd) in columns.chunks_exact(BUCKET_MAX).zip(&q[..D]) {
+            for (d2, &c) in d2s.iter_mut().zip(column) {
+                let t = qd - c;
+                *d2 += t * t;
+            }
+        }
+        for ((&d2, &id), &slot) in d2s.iter().zip(ids).zip(slots) {
+            if d2 <= best.bound() {
+                best.offer(Neighbour { d2, id, slot });
             }
         }
     }

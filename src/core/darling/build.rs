@@ -106,12 +106,10 @@ impl<'a> Builder<'a> {
         } else {
             None
         };
-        let Some((dim, threshold)) = split else {
+        let Some((dim, threshold, n_left)) = split else {
             self.tree.kd_leaves.push((id as u32, idx.len() as u32));
             return self.label(id, idx, 0);
         };
-        let set = self.set;
-        let n_left = partition(idx, |i| set.coordinate(i as usize, dim) < threshold);
         let left = self.push_child(id);
         self.set_upper(left, dim, threshold);
         let right = self.push_child(id);
@@ -127,9 +125,10 @@ impl<'a> Builder<'a> {
         self.kd(right, r);
     }
 
-    /// The dimension of greatest spread (ties: lowest index) and the median
-    /// threshold, or `None` when all exemplars coincide.
-    fn choose_kd_split(&mut self, idx: &mut [u32]) -> Option<(usize, f64)> {
+    /// The dimension of greatest spread (ties: lowest index), the median
+    /// threshold and how many exemplars lie below it, moved to the front of
+    /// `idx`; or `None` when all exemplars coincide.
+    fn choose_kd_split(&mut self, idx: &mut [u32]) -> Option<(usize, f64, usize)> {
         self.extent(idx);
         let spread = |d: usize| self.upper[d] - self.lower[d];
         let mut dim = 0;
@@ -152,18 +151,22 @@ impl<'a> Builder<'a> {
         for (slot, &(_, i)) in idx.iter_mut().zip(&self.keys) {
             *slot = i;
         }
-        let above = coord(idx[half]);
-        let below = idx[..half]
+        // The keys hold the coordinates, in the order of `idx`: read them
+        // there rather than through the index again.
+        let above = from_ordered_bits(self.keys[half].0);
+        let below = self.keys[..half]
             .iter()
-            .map(|&i| coord(i))
+            .map(|&(k, _)| from_ordered_bits(k))
             .fold(f64::NEG_INFINITY, f64::max);
         if below < above {
-            return Some((dim, split_between(below, above)));
+            // The selection already put those below `above` first, and the
+            // threshold lies in (below, above]: `idx` is partitioned.
+            return Some((dim, split_between(below, above), half));
         }
-        Some((
-            dim,
-            tied_median_threshold(idx.iter().map(|&i| coord(i)), above, half),
-        ))
+        let threshold =
+            tied_median_threshold(self.keys.iter().map(|&(k, _)| from_ordered_bits(k)), above, half);
+        let n_left = partition(idx, |i| coord(i) < threshold);
+        Some((dim, threshold, n_left))
     }
 
     /// Labels region `id` from its exemplars, growing a 2^k tree while the
@@ -273,6 +276,11 @@ pub(super) fn ordered_bits(v: f64) -> u64 {
     if bits >> 63 == 1 { !bits } else { bits | (1 << 63) }
 }
 
+/// The float [`ordered_bits`] maps to `key`, bit for bit.
+fn from_ordered_bits(key: u64) -> f64 {
+    f64::from_bits(if key >> 63 == 1 { key & !(1 << 63) } else { !key })
+}
+
 const EMPTY: Label = Label {
     feasible: false,
     successes: 0,
@@ -345,4 +353,34 @@ fn counting_sort(
         next[c] += 1;
     }
     idx.copy_from_slice(scratch);
+}
+
+#[cfg(test)]
+mod tests {
+    use super::{from_ordered_bits, ordered_bits};
+
+    /// The builder reads the median's coordinates back from its keys: the
+    /// round trip must give every float back bit for bit, signed zeros and
+    /// infinities included, and the keys must order as `total_cmp` does.
+    #[test]
+    fn ordered_bits_round_trip_and_order() {
+        let values = [
+            f64::NEG_INFINITY,
+            -1e300,
+            -2.5,
+            -f64::MIN_POSITIVE,
+            -0.0,
+            0.0,
+            f64::MIN_POSITIVE,
+            1.0,
+            3.75,
+            f64::INFINITY,
+        ];
+        for &v in &values {
+            assert_eq!(from_ordered_bits(ordered_bits(v)).to_bits(), v.to_bits());
+        }
+        for pair in values.windows(2) {
+            assert!(ordered_bits(pair[0]) < ordered_bits(pair[1]), "{pair:?}");
+        }
+    }
 }
