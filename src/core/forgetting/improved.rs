@@ -55,9 +55,7 @@ impl ImprovedForgetting {
         success: bool,
         params: &LearnerValidParams,
     ) -> Result<(u64, Forgotten), CoreError> {
-        store.check(location)?;
-        self.recent
-            .advance(recently_reached::window(params.rules(), params.beta()));
+        self.begin_step(store, location, params)?;
         let forgotten = self.forget(store, location, success, params);
         Ok((self.insert(store, location, success), forgotten))
     }
@@ -71,9 +69,7 @@ impl ImprovedForgetting {
         success: bool,
         params: &LearnerValidParams,
     ) -> Result<(u64, Forgotten), CoreError> {
-        store.check(location)?;
-        self.recent
-            .advance(recently_reached::window(params.rules(), params.beta()));
+        self.begin_step(store, location, params)?;
         let forgotten = store.forget(location, params, &mut self.neighbours);
         for nb in &self.neighbours {
             self.recent.reach(nb.slot);
@@ -82,6 +78,21 @@ impl ImprovedForgetting {
             }
         }
         Ok((self.insert(store, location, success), forgotten))
+    }
+
+    /// What every step does first, under either variant: refuse a bad
+    /// point before anything changes, then move the recently-reached window
+    /// on by one observation.
+    fn begin_step(
+        &mut self,
+        store: &ExemplarStore,
+        location: &[f64],
+        params: &LearnerValidParams,
+    ) -> Result<(), CoreError> {
+        store.check(location)?;
+        self.recent
+            .advance(recently_reached::window(params.rules(), params.beta()));
+        Ok(())
     }
 
     fn insert(&mut self, store: &mut ExemplarStore, location: &[f64], success: bool) -> u64 {
