@@ -27,8 +27,8 @@
 //! Run alone with `cargo bench --bench drift_streams -- --out DIR [--seeds
 //! 0,1] [--tau T] [--beta B]` (τ and β of both variants; the defaults
 //! otherwise), `-- --replay DIR` for streams written elsewhere, or `--
-//! --sensitivity` for the grid of the improved variant's rule constants on
-//! the tuning streams (`sensitivity.rs`).
+//! --sensitivity` for the grid of the improved variant's rule constants and
+//! learner parameters on the tuning streams (`sensitivity.rs`).
 
 mod exploration;
 mod protocol;

@@ -1,8 +1,9 @@
-//! The sensitivity grid of the improved variant's rule constants: each
-//! constant alone halved and doubled (counts rounded, values outside the
-//! rule's range left out), every other one at its default, on the tuning
-//! streams only (the held-out suite is never used to choose or judge a
-//! constant).
+//! The sensitivity grid of the improved variant's constants, its rule
+//! constants and its three learner parameters (`tau_contradicted`,
+//! `answer_neighbours`, `answer_min_new`): each alone halved and doubled
+//! (counts rounded, values outside the range left out), every other one at
+//! its default, on the tuning streams only (the held-out suite is never
+//! used to choose or judge a constant).
 //!
 //! Writes `sensitivity.csv` (rule, value, name, prequential, every10) to the
 //! output directory and prints, per setting, the mean prequential and
@@ -28,21 +29,41 @@ pub fn grid(out: &Path, seeds: &[u64], base: &LearnerParams) -> Result<(), Box<d
     let tuning: Vec<Stream> = seeds.iter().flat_map(|&s| streams::all(s)).collect();
     let mut csv = BufWriter::new(File::create(out.join("sensitivity.csv"))?);
     writeln!(csv, "rule,value,name,prequential,every10")?;
-    let defaults = score(&tuning, base, ImprovedRules::default(), "default", &mut csv)?;
+    let improved = base
+        .clone()
+        .variant(Variant::Improved)
+        .rules(ImprovedRules::default());
+    let defaults = score(&tuning, &improved, "default", "", &mut csv)?;
     println!(
         "{:<20} {:>8}  prequential {:.4}          every-10 {:.4}",
         "defaults", "", defaults.0, defaults.1
     );
+    let report = |name: &str, value: f64, (preq, e10): (f64, f64)| {
+        println!(
+            "{name:<20} {value:>8}  prequential {preq:.4} ({:+6.1} %)  every-10 {e10:.4} ({:+6.1} %)",
+            100.0 * (preq / defaults.0 - 1.0),
+            100.0 * (e10 / defaults.1 - 1.0)
+        );
+    };
     for spec in ImprovedRules::SPECS {
         for value in settings(spec) {
             let mut rules = ImprovedRules::default();
             rules.set(spec.name, value)?;
-            let (preq, e10) = score(&tuning, base, rules, spec.name, &mut csv)?;
-            println!(
-                "{:<20} {value:>8}  prequential {preq:.4} ({:+6.1} %)  every-10 {e10:.4} ({:+6.1} %)",
+            let params = improved.clone().rules(rules);
+            report(
                 spec.name,
-                100.0 * (preq / defaults.0 - 1.0),
-                100.0 * (e10 / defaults.1 - 1.0)
+                value,
+                score(&tuning, &params, spec.name, &value.to_string(), &mut csv)?,
+            );
+        }
+    }
+    for spec in LEARNER_SPECS {
+        for value in settings(&spec.range) {
+            let params = (spec.set)(improved.clone(), value);
+            report(
+                spec.range.name,
+                value,
+                score(&tuning, &params, spec.range.name, &value.to_string(), &mut csv)?,
             );
         }
     }
@@ -72,18 +93,66 @@ fn settings(spec: &RuleSpec) -> Vec<f64> {
     values
 }
 
+/// One of the improved variant's learner parameters in the grid: its name,
+/// default and range (as a rule's), and how to set it.
+struct LearnerSpec {
+    range: RuleSpec,
+    set: fn(LearnerParams, f64) -> LearnerParams,
+}
+
+/// The improved variant's learner parameters (defaults and ranges as
+/// `LearnerParams` documents them; `answer_min_new` is at most
+/// `answer_neighbours`, 9 by default).
+const LEARNER_SPECS: [LearnerSpec; 3] = [
+    LearnerSpec {
+        range: RuleSpec {
+            name: "tau_contradicted",
+            default: 0.5,
+            low: 0.0,
+            high: 1.0,
+            count: false,
+            description: "forgetting rate of a contradicted neighbour",
+            range: "(0, 1]",
+        },
+        set: |p, v| p.tau_contradicted(v),
+    },
+    LearnerSpec {
+        range: RuleSpec {
+            name: "answer_neighbours",
+            default: 9.0,
+            low: 1.0,
+            high: 64.0,
+            count: true,
+            description: "exemplars behind an answer",
+            range: "[1, 64]",
+        },
+        set: |p, v| p.answer_neighbours(v as usize),
+    },
+    LearnerSpec {
+        range: RuleSpec {
+            name: "answer_min_new",
+            default: 3.0,
+            low: 1.0,
+            high: 9.0,
+            count: true,
+            description: "new exemplars for an answer from the evidence since a change",
+            range: "[1, answer_neighbours]",
+        },
+        set: |p, v| p.answer_min_new(v as usize),
+    },
+];
+
 /// Mean prequential and every-10 errors of the improved variant with
-/// `rules` over `tuning`, each stream's row written to `csv`.
+/// `params` over `tuning`, each stream's row written to `csv` under
+/// `rule` and `value` ("default" names no rule: its row has no value).
 fn score(
     tuning: &[Stream],
-    base: &LearnerParams,
-    rules: ImprovedRules,
+    params: &LearnerParams,
     rule: &str,
+    value: &str,
     csv: &mut impl Write,
 ) -> Result<(f64, f64), Box<dyn Error>> {
-    let params = base.clone().variant(Variant::Improved).rules(rules).check()?;
-    // "default" names no rule: its row has no value.
-    let value = rules.get(rule).map_or(String::new(), |v| v.to_string());
+    let params = params.clone().check()?;
     let (mut preq, mut e10) = (0.0, 0.0);
     for s in tuning {
         let r = protocol::run(s, params.clone(), true)?;
