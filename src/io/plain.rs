@@ -9,7 +9,7 @@
 //! cell, a bad header — returns `None`, and the caller reads the file again
 //! through the general reader, which names the problem.
 
-use super::trial_csv::{TrialStream, attribute, is_stream_header};
+use super::trial_csv::{TrialStream, attribute_of, is_stream_header};
 
 /// The trials of a plain, valid stream file, or `None`.
 pub(super) fn stream(bytes: &[u8]) -> Option<TrialStream> {
@@ -22,13 +22,13 @@ pub(super) fn stream(bytes: &[u8]) -> Option<TrialStream> {
     let mut locations = Vec::new();
     let mut successes = Vec::new();
     for line in lines {
-        let mut cells = line.split(|&b| b == b',');
+        let mut cells = cells(line);
         for _ in 0..k {
-            locations.push(attribute(trim(cells.next()?))?);
+            locations.push(attribute_of(trim(cells.next()?))?);
         }
         successes.push(match trim(cells.next()?) {
-            b"1" => true,
-            b"0" => false,
+            "1" => true,
+            "0" => false,
             _ => return None,
         });
         if cells.next().is_some() {
@@ -52,9 +52,9 @@ pub(super) fn queries(bytes: &[u8], attributes: &[String]) -> Option<Vec<f64>> {
     }
     let mut points = Vec::new();
     for line in lines {
-        let mut cells = line.split(|&b| b == b',');
+        let mut cells = cells(line);
         for _ in 0..attributes.len() {
-            points.push(attribute(trim(cells.next()?))?);
+            points.push(attribute_of(trim(cells.next()?))?);
         }
         if cells.next().is_some() {
             return None;
@@ -64,25 +64,77 @@ pub(super) fn queries(bytes: &[u8], attributes: &[String]) -> Option<Vec<f64>> {
 }
 
 /// The non-empty lines of a plain file, or `None` if it is not plain.
-fn lines(bytes: &[u8]) -> Option<impl Iterator<Item = &[u8]>> {
+///
+/// The file is checked once, a block at a time without an early exit (so
+/// the check is vectorised), and then read as text: its cells need no UTF-8
+/// check of their own, and line ends are found by `memchr`.
+fn lines(bytes: &[u8]) -> Option<Lines<'_>> {
     let plain = bytes
-        .iter()
-        .all(|&b| matches!(b, b' '..=b'~' | b'\t' | b'\n' | b'\r') && b != b'"');
-    plain.then(|| {
-        bytes
-            .split(|&b| b == b'\n' || b == b'\r')
-            .filter(|line| !line.is_empty())
-    })
+        .chunks(64)
+        .all(|block| block.iter().fold(true, |ok, &b| ok & is_plain(b)));
+    let text = std::str::from_utf8(bytes).ok().filter(|_| plain)?;
+    Some(Lines { rest: text })
 }
 
-fn header(line: &[u8]) -> Vec<String> {
-    line.split(|&b| b == b',')
-        .map(|cell| String::from_utf8_lossy(trim(cell)).into_owned())
-        .collect()
+/// Printable ASCII but a quote, a tab, or a line end.
+fn is_plain(b: u8) -> bool {
+    (matches!(b, b' '..=b'~') && b != b'"') | (b == b'\t') | (b == b'\n') | (b == b'\r')
+}
+
+/// The non-empty lines of a plain text, split at `\n` and `\r`.
+struct Lines<'a> {
+    rest: &'a str,
+}
+
+impl<'a> Iterator for Lines<'a> {
+    type Item = &'a str;
+
+    fn next(&mut self) -> Option<&'a str> {
+        while !self.rest.is_empty() {
+            let end = memchr::memchr2(b'\n', b'\r', self.rest.as_bytes()).unwrap_or(self.rest.len());
+            // Line ends are ASCII, so both sides are on character boundaries.
+            let (line, rest) = self.rest.split_at(end);
+            self.rest = rest.get(1..).unwrap_or("");
+            if !line.is_empty() {
+                return Some(line);
+            }
+        }
+        None
+    }
+}
+
+fn header(line: &str) -> Vec<String> {
+    cells(line).map(|cell| trim(cell).to_string()).collect()
+}
+
+/// The cells of a line, split at commas. A byte scan: cells are a few
+/// bytes long, too short for `str::split`'s `memchr` calls to pay.
+fn cells(line: &str) -> Cells<'_> {
+    Cells { rest: Some(line) }
+}
+
+struct Cells<'a> {
+    rest: Option<&'a str>,
+}
+
+impl<'a> Iterator for Cells<'a> {
+    type Item = &'a str;
+
+    fn next(&mut self) -> Option<&'a str> {
+        let rest = self.rest?;
+        match rest.bytes().position(|b| b == b',') {
+            Some(comma) => {
+                // A comma is ASCII: both sides are on character boundaries.
+                self.rest = Some(&rest[comma + 1..]);
+                Some(&rest[..comma])
+            }
+            None => self.rest.take(),
+        }
+    }
 }
 
 /// Without leading and trailing spaces and tabs (the only whitespace a
 /// plain line holds).
-fn trim(cell: &[u8]) -> &[u8] {
+fn trim(cell: &str) -> &str {
     cell.trim_ascii()
 }

@@ -194,9 +194,13 @@ pub(super) fn is_stream_header(header: &[String]) -> bool {
 /// An attribute value as the learner takes it: finite, at most
 /// [`MAX_ABS_ATTRIBUTE`] in magnitude.
 pub(super) fn attribute(cell: &[u8]) -> Option<f64> {
-    std::str::from_utf8(cell)
+    std::str::from_utf8(cell).ok().and_then(attribute_of)
+}
+
+/// [`attribute`] of a cell already known to be text.
+pub(super) fn attribute_of(cell: &str) -> Option<f64> {
+    cell.parse::<f64>()
         .ok()
-        .and_then(|s| s.parse::<f64>().ok())
         .filter(|v| v.is_finite() && v.abs() <= MAX_ABS_ATTRIBUTE)
 }
 
