@@ -72,7 +72,10 @@ fn lines(bytes: &[u8]) -> Option<Lines<'_>> {
     let plain = bytes
         .chunks(64)
         .all(|block| block.iter().fold(true, |ok, &b| ok & is_plain(b)));
-    let text = std::str::from_utf8(bytes).ok().filter(|_| plain)?;
+    if !plain {
+        return None;
+    }
+    let text = std::str::from_utf8(bytes).ok()?;
     Some(Lines { rest: text })
 }
 
