@@ -1,5 +1,5 @@
-//! The sensitivity grid of the improved variant's constants, its rule
-//! constants and its three learner parameters (`tau_contradicted`,
+//! The sensitivity grid of the improved variant's constants (its rule
+//! constants and its three learner parameters `tau_contradicted`,
 //! `answer_neighbours`, `answer_min_new`): each alone halved and doubled
 //! (counts rounded, values outside the range left out), every other one at
 //! its default, on the tuning streams only (the held-out suite is never
