@@ -264,7 +264,7 @@ impl ExemplarStore {
 
     /// The m nearest stored exemplars of `query` (nearest first, ties older first).
     pub fn nearest(&mut self, query: &[f64], m: usize) -> Result<Vec<Exemplar<'_>>, CoreError> {
-        check_point(query, self.dims)?;
+        self.check(query)?;
         let mut out = Vec::new();
         self.nearest_into(query, m, &mut out);
         Ok(out.iter().map(|nb| self.exemplar(nb.slot as usize)).collect())
