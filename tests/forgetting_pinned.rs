@@ -4,7 +4,9 @@
 //! (they read exemplar ids and observation counts, never clocks), so any
 //! change to how the code applies them that moves one weight, one deletion
 //! or one answer changes a digest. A deliberate change of a rule must
-//! update the digests, and say so.
+//! update the digests, and say so. The improved digests were last updated
+//! for the answer's boundary cut (`answer_split`) and its reach for the
+//! evidence since a change (`answer_reach`); the paper digest never moved.
 
 use darling_grasp::core::{Learner, LearnerParams, LearnerValidParams, Variant};
 use rand::{Rng, SeedableRng};
@@ -66,7 +68,7 @@ fn digest(phases: &[Variant]) -> u64 {
 
 #[test]
 fn improved_from_the_start_answers_as_pinned() {
-    assert_eq!(digest(&[Variant::Improved]), 9_230_818_894_438_001_252);
+    assert_eq!(digest(&[Variant::Improved]), 1_463_179_183_680_367_640);
 }
 
 #[test]
@@ -83,6 +85,6 @@ fn a_switch_of_variant_continues_as_pinned() {
             Variant::Paper,
             Variant::Improved
         ]),
-        4_288_743_769_856_885_749
+        17_224_238_405_499_577_964
     );
 }

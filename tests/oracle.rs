@@ -369,7 +369,7 @@ mod reference {
 #[test]
 fn improved_live_answers_equal_a_brute_force_reading_of_the_store() {
     use darling_grasp::core::{Learner, Variant};
-    let mut episodes = 0;
+    let (mut episodes, mut cuts) = (0, 0);
     for (dims, seed, k, min_new) in [
         (2, 1, 9, 3),
         (3, 2, 5, 1),
@@ -406,7 +406,7 @@ fn improved_live_answers_equal_a_brute_force_reading_of_the_store() {
             queries.extend(learner.exemplars().take(4).map(|e| e.location.to_vec()));
             for q in &queries {
                 let ours = learner.predict(q).unwrap();
-                let naive = naive_live(&learner, &params, since, q);
+                let naive = naive_live(&learner, &params, since, q, &mut cuts);
                 assert_eq!(
                     (ours.feasible, ours.successes, ours.support, ours.interval),
                     naive,
@@ -419,18 +419,25 @@ fn improved_live_answers_equal_a_brute_force_reading_of_the_store() {
             "dims {dims} seed {seed}: the change never raised the alarm"
         );
     }
+    assert!(cuts > 0, "no answer was narrowed by a boundary cut");
 }
 
 /// (feasible, successes, support, interval) from every exemplar: sorted by
 /// (squared distance, id), the first k; during an episode (`since` newest
-/// exemplars) only the new ones when at least `min_new` of the k are new.
+/// exemplars) the first k new ones among the first `answer_reach`·k (at
+/// most 64) when at least `min_new` of those are new; then, where one
+/// attribute's order separates the successes from the failures with a gap
+/// and a random labelling would do so with probability at most
+/// `answer_split` (2·dims / C(n, minority)), the query's side of the
+/// widest such gap.
 fn naive_live(
     learner: &darling_grasp::core::Learner,
     params: &LearnerValidParams,
     since: usize,
     q: &[f64],
+    cuts: &mut usize,
 ) -> (bool, u32, u32, Option<darling_grasp::core::Interval>) {
-    let mut all: Vec<(f64, u64, bool)> = learner
+    let mut all: Vec<(f64, u64, bool, Vec<f64>)> = learner
         .exemplars()
         .map(|e| {
             (
@@ -441,22 +448,24 @@ fn naive_live(
                     .sum::<f64>(),
                 e.id,
                 e.success,
+                e.location.to_vec(),
             )
         })
         .collect();
     let mut ids: Vec<u64> = all.iter().map(|e| e.1).collect();
     ids.sort_unstable();
-    let start = if since > 0 {
-        ids[ids.len() - since]
-    } else {
-        u64::MAX
-    };
     all.sort_by(|a, b| a.0.total_cmp(&b.0).then(a.1.cmp(&b.1)));
-    all.truncate(params.answer_neighbours());
-    let new = all.iter().filter(|e| e.1 >= start).count();
-    if new >= params.answer_min_new() {
-        all.retain(|e| e.1 >= start);
+    let k = params.answer_neighbours();
+    if since > 0 {
+        let start = ids[ids.len() - since];
+        all.truncate((params.rules().answer_reach() * k).min(64));
+        let new = all.iter().filter(|e| e.1 >= start).count();
+        if new >= params.answer_min_new() {
+            all.retain(|e| e.1 >= start);
+        }
     }
+    all.truncate(k);
+    *cuts += usize::from(naive_cut(&mut all, q, params.rules().answer_split()));
     let n = all.len() as u32;
     let x = all.iter().filter(|e| e.2).count() as u32;
     let interval = darling_grasp::core::wilson_interval(u64::from(x), u64::from(n), params.coefficient());
@@ -470,4 +479,43 @@ fn naive_live(
         }
     });
     (feasible, x, n, interval)
+}
+
+/// The boundary cut of the live answer, by brute force over every attribute
+/// and every position.
+fn naive_cut(all: &mut Vec<(f64, u64, bool, Vec<f64>)>, q: &[f64], significance: f64) -> bool {
+    let n = all.len();
+    let successes = all.iter().filter(|e| e.2).count();
+    let minority = successes.min(n - successes);
+    if minority == 0 {
+        return false;
+    }
+    let ways: f64 = (0..minority).map(|i| (n - i) as f64 / (i + 1) as f64).product();
+    if 2.0 * q.len() as f64 / ways > significance {
+        return false;
+    }
+    let mut best: Option<(f64, usize, f64)> = None;
+    for d in 0..q.len() {
+        let mut v: Vec<(f64, bool)> = all.iter().map(|e| (e.3[d], e.2)).collect();
+        v.sort_by(|a, b| a.0.total_cmp(&b.0));
+        for c in 1..n {
+            let below: Vec<bool> = v[..c].iter().map(|e| e.1).collect();
+            let above: Vec<bool> = v[c..].iter().map(|e| e.1).collect();
+            let pure = below.iter().all(|&b| b == below[0])
+                && above.iter().all(|&b| b != below[0])
+                && v[c - 1].0 < v[c].0;
+            if pure {
+                let gap = (v[c].0 - v[c - 1].0) / (v[n - 1].0 - v[0].0);
+                if best.is_none_or(|(g, _, _)| gap > g) {
+                    best = Some((gap, d, 0.5 * (v[c - 1].0 + v[c].0)));
+                }
+            }
+        }
+    }
+    let Some((_, d, at)) = best else {
+        return false;
+    };
+    let side = q[d] < at;
+    all.retain(|e| (e.3[d] < at) == side);
+    true
 }

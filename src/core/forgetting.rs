@@ -270,29 +270,16 @@ impl ExemplarStore {
         Ok(out.iter().map(|nb| self.exemplar(nb.slot as usize)).collect())
     }
 
-    /// The evidence at `query` from the live store: successes and count
-    /// among its `k` nearest stored exemplars (fewer when the store holds
-    /// fewer; ties older first), searched without changing anything, so an
-    /// answer reflects every observation learned before it.
-    ///
-    /// With `since_change` (the start of the improved variant's change
-    /// episode, [`improved::prequential_alarm::Episode`]) only the
-    /// exemplars of that id on count, where at least `min_new` of the `k`
-    /// are such: next to new evidence, the old evidence that forgetting has
-    /// not cleared yet no longer speaks. `query` must be checked.
-    pub(crate) fn nearest_outcomes(
-        &self,
-        query: &[f64],
-        k: usize,
-        min_new: usize,
-        since_change: Option<u64>,
-    ) -> (u32, u32) {
+    /// The evidence at `query` from the live store: its `k` nearest stored
+    /// exemplars (fewer when the store holds fewer; ties older first) into
+    /// `out`, searched without changing anything, so an answer reflects
+    /// every observation learned before it. `query` must be checked.
+    pub(crate) fn nearest_evidence(&self, query: &[f64], k: usize, out: &mut Vec<Neighbour>) {
         let points = Slots {
             dims: self.dims,
             locations: &self.locations,
             ids: &self.ids,
         };
-        let mut out = Vec::with_capacity(k);
         let mut stack = [0.0f64; 16];
         let mut heap;
         let offsets: &mut [f64] = if self.dims <= stack.len() {
@@ -301,17 +288,28 @@ impl ExemplarStore {
             heap = vec![0.0; self.dims];
             &mut heap
         };
-        self.index.nearest_shared(&points, query, k, &mut out, offsets);
-        let is_new = |nb: &Neighbour| since_change.is_some_and(|start| self.ids[nb.slot as usize] >= start);
-        let new = out.iter().filter(|nb| is_new(nb)).count();
-        let counted = |nb: &&Neighbour| new < min_new || is_new(nb);
-        let n = out.iter().filter(counted).count();
-        let successes = out
+        self.index.nearest_shared(&points, query, k, out, offsets);
+    }
+
+    /// Keeps in `evidence` only the exemplars stored since the id `start`
+    /// (the start of the improved variant's change episode,
+    /// [`improved::prequential_alarm::Episode`]), where at least `min_new`
+    /// of them are such: next to new evidence, the old evidence that
+    /// forgetting has not cleared yet no longer speaks.
+    pub(crate) fn keep_since_change(&self, evidence: &mut Vec<Neighbour>, min_new: usize, start: u64) {
+        let new = evidence
             .iter()
-            .filter(counted)
-            .filter(|nb| self.successes[nb.slot as usize])
+            .filter(|nb| self.ids[nb.slot as usize] >= start)
             .count();
-        (successes as u32, n as u32)
+        if new >= min_new {
+            evidence.retain(|nb| self.ids[nb.slot as usize] >= start);
+        }
+    }
+
+    /// The location of the exemplar in `slot`.
+    pub(crate) fn location(&self, slot: u32) -> &[f64] {
+        let s = slot as usize * self.dims;
+        &self.locations[s..s + self.dims]
     }
 
     fn exemplar(&self, slot: usize) -> Exemplar<'_> {

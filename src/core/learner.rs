@@ -15,6 +15,7 @@
 //! builds the tree elsewhere, and hands it back with [`Learner::install_tree`]
 //! while the old tree keeps answering.
 
+mod boundary;
 mod lazy;
 pub mod live;
 mod parts;

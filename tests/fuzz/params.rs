@@ -44,6 +44,8 @@ const NAMES: &[&str] = &[
     "alarm_window",
     "episode_gap",
     "reached_window",
+    "answer_split",
+    "answer_reach",
     "departure_z",
     "outcome_topics",
     "feasibility_service",

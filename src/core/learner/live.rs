@@ -5,9 +5,14 @@
 //! between rebuilds were the wrong ones right after a change. So the
 //! improved variant answers from the forgetting-filtered store itself, which
 //! every observation updates at once: the `answer_neighbours` stored
-//! exemplars nearest the query (during a change episode only the new ones
-//! among them, see `ExemplarStore::nearest_outcomes`) are the evidence,
-//! and everything in the answer is read from that one evidence:
+//! exemplars nearest the query are the evidence. During a change episode
+//! they are the nearest of those stored since the change, looked for among
+//! the `answer_reach · answer_neighbours` nearest (at most 64), where at
+//! least `answer_min_new` are there: after a change the new evidence is
+//! sparse, and the old evidence around a query outnumbers it long after the
+//! world changed. Where one axis-aligned cut separates the evidence's
+//! successes from its failures, only its side of the query speaks
+//! ([`boundary`]). Everything in the answer is read from that one evidence:
 //!
 //! - `successes` of `support` exemplars, the interval of eq. 2 over them;
 //! - `feasible` by the paper's labelling rule over that interval: p− > p_min
@@ -19,20 +24,35 @@
 //! answer, whatever the parameters, and the ranking and the exploration rule,
 //! which read these fields, read the same evidence that decided `feasible`.
 
-use super::Learner;
+use super::{Learner, boundary};
 use crate::core::darling::Prediction;
 use crate::core::interval::{Interval, wilson_interval};
-use crate::core::params::LearnerValidParams;
+use crate::core::params::{ANSWER_NEIGHBOURS_LIMIT, LearnerValidParams};
 
 /// The answer of `learner`'s live store at an already checked `query`.
 pub fn answer<'a>(learner: &Learner, query: &[f64]) -> Prediction<'a> {
     let params = &learner.params;
-    let (successes, support) = learner.store.nearest_outcomes(
+    let store = &learner.store;
+    let k = params.answer_neighbours();
+    let mut evidence = Vec::with_capacity(k);
+    match learner.improved.episode_start() {
+        Some(start) => {
+            let reach = params.rules().answer_reach() * k;
+            store.nearest_evidence(query, reach.min(ANSWER_NEIGHBOURS_LIMIT), &mut evidence);
+            store.keep_since_change(&mut evidence, params.answer_min_new(), start);
+            evidence.truncate(k);
+        }
+        None => store.nearest_evidence(query, k, &mut evidence),
+    }
+    boundary::narrow_to_side(
         query,
-        params.answer_neighbours(),
-        params.answer_min_new(),
-        learner.improved.episode_start(),
+        &mut evidence,
+        |slot| store.location(slot),
+        |slot| store.success(slot),
+        params.rules().answer_split(),
     );
+    let support = evidence.len() as u32;
+    let successes = evidence.iter().filter(|nb| store.success(nb.slot)).count() as u32;
     let Some(interval) = wilson_interval(u64::from(successes), u64::from(support), params.coefficient())
     else {
         return Prediction::NO_TREE;

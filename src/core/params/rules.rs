@@ -180,6 +180,15 @@ rules! {
     episode_horizon: f64 = 10.0, 0.0, 10000.0, "(0, 10000]",
         "The evidence since a change takes precedence in answers for ceil(episode_horizon / beta) \
          observations (10: new observations have reached every exemplar about ten times by then).";
+    answer_split: f64 = 0.05, 0.0, 1.0, "(0, 1]",
+        "Answer: the evidence is narrowed to the query's side of an axis-aligned cut that separates \
+         its successes from its failures, where a random labelling would give such a cut with \
+         probability at most answer_split (0.05: on the tuning streams, gripper jam error every 10 \
+         observations 0.017 and 0.013 against 0.027 and 0.020 without the cut).";
+    answer_reach: usize = 4, 1.0, 64.0, "[1, 64]",
+        "Answer during a change episode: the evidence since the change is looked for among the \
+         answer_reach * answer_neighbours nearest, at most 64 (4: gripper jam error every 10 \
+         observations 0.017 and 0.013 against 0.024 and 0.021 with 1).";
     reached_window: f64 = 3.0, 0.0, 1000.0, "(0, 1000]",
         "m counts the exemplars some observation reached within the last ceil(reached_window / beta) \
          observations (3: about e^-3 = 5 % of a stationary store is missed).";
