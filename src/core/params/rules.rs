@@ -2,9 +2,10 @@
 //!
 //! The improved variant adds a local change test
 //! ([`crate::core::forgetting::improved::change_test`]), a store-wide change alarm
-//! ([`crate::core::forgetting::improved::prequential_alarm`]) and a recently-reached
-//! neighbourhood size ([`crate::core::forgetting::improved::recently_reached`]). Each
-//! rule has a few constants; they were chosen on the tuning drift streams
+//! ([`crate::core::forgetting::improved::prequential_alarm`]), a recently-reached
+//! neighbourhood size ([`crate::core::forgetting::improved::recently_reached`]), and
+//! answers with a boundary cut and a reach for the evidence since a change
+//! ([`crate::core::learner::live`]). Each rule has a few constants; they were chosen on the tuning drift streams
 //! (the four streams of `cargo bench --bench drift_streams`, seeds 0 and 1)
 //! and are the defaults here. They are parameters so that their effect can
 //! be measured (`cargo bench --bench drift_streams -- --sensitivity`, whose
