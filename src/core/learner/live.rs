@@ -12,7 +12,7 @@
 //! sparse, and the old evidence around a query outnumbers it long after the
 //! world changed. Where one axis-aligned cut separates the evidence's
 //! successes from its failures, only its side of the query speaks
-//! ([`boundary`]). Everything in the answer is read from that one evidence:
+//! (`learner::boundary`). Everything in the answer is read from that one evidence:
 //!
 //! - `successes` of `support` exemplars, the interval of eq. 2 over them;
 //! - `feasible` by the paper's labelling rule over that interval: p− > p_min
