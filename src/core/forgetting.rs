@@ -315,7 +315,7 @@ impl ExemplarStore {
     fn exemplar(&self, slot: usize) -> Exemplar<'_> {
         Exemplar {
             id: self.ids[slot],
-            location: &self.locations[slot * self.dims..(slot + 1) * self.dims],
+            location: self.location(slot as u32),
             success: self.successes[slot],
             weight: self.weights[slot],
         }
